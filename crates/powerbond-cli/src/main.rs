@@ -1,0 +1,4 @@
+//! The `powerbond` command-line tool.
+fn main() {
+    println!("powerbond");
+}

@@ -1,0 +1,1 @@
+//! Units (placeholder, being written).
