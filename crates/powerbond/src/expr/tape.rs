@@ -1,0 +1,243 @@
+//! A flat, allocation-free evaluator for a set of expressions.
+//!
+//! The tape is compiled once per model: every reachable node becomes one instruction
+//! writing its own slot (single assignment). Instructions that depend only on
+//! parameters and constants form a prologue that runs once per parameter set
+//! ([`Tape::set_params`]); [`Tape::eval`] runs the rest.
+
+use super::{clamp, eval_f1, eval_f2, Func1, Func2, LookupTable, Node, Pool, Var, E};
+use std::collections::HashMap;
+
+/// One instruction; operands are slot indices.
+#[derive(Clone, Copy, Debug)]
+enum Op {
+    Const(f64),
+    Time,
+    State(u32),
+    Param(u32),
+    Input(u32),
+    Add(u32, u32),
+    Mul(u32, u32),
+    Div(u32, u32),
+    Pow(u32, u32),
+    Powi(u32, i32),
+    F1(Func1, u32),
+    F2(Func2, u32, u32),
+    Clamp(u32, u32, u32),
+    IfPos(u32, u32, u32),
+    Table(u32, u32),
+}
+
+/// Error building a tape.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TapeError {
+    /// An algebraic-loop unknown survived compilation (an internal error).
+    #[error("internal error: unknown {0} left in an expression to evaluate")]
+    UnresolvedUnknown(u32),
+}
+
+/// Compiled evaluator of `outputs` as functions of time, states, parameters and inputs.
+#[derive(Clone, Debug)]
+pub struct Tape {
+    ops: Vec<Op>,
+    /// Number of prologue (parameter-only) instructions at the start of `ops`.
+    n_pre: usize,
+    outputs: Vec<u32>,
+    tables: Vec<LookupTable>,
+    slots: Vec<f64>,
+    n_inputs: usize,
+}
+
+impl Tape {
+    /// Compile the expressions `outputs` of `pool`.
+    pub fn new(pool: &Pool, outputs: &[E]) -> Result<Tape, TapeError> {
+        let order = pool.reachable(outputs);
+        // Which nodes depend on anything but parameters and constants?
+        let mut dynamic: HashMap<E, bool> = HashMap::with_capacity(order.len());
+        for &e in &order {
+            let dynm = match pool.node(e) {
+                Node::Const(_) => false,
+                Node::Var(Var::Param(_)) => false,
+                Node::Var(Var::Unknown(i)) => return Err(TapeError::UnresolvedUnknown(i)),
+                Node::Var(_) => true,
+                _ => pool.children(e).as_slice().iter().any(|c| dynamic[c]),
+            };
+            dynamic.insert(e, dynm);
+        }
+        // Prologue first (it only depends on itself), then the dynamic part, each in
+        // topological order.
+        let mut slot_of: HashMap<E, u32> = HashMap::with_capacity(order.len());
+        let mut ops = Vec::with_capacity(order.len());
+        let mut tables: Vec<LookupTable> = Vec::new();
+        let mut table_map: HashMap<u32, u32> = HashMap::new();
+        let mut n_inputs = 0usize;
+        let mut n_pre = 0;
+        for phase in [false, true] {
+            for &e in &order {
+                if dynamic[&e] != phase {
+                    continue;
+                }
+                let s = |x: E| slot_of[&x];
+                let op = match pool.node(e) {
+                    Node::Const(b) => Op::Const(f64::from_bits(b)),
+                    Node::Var(v) => match v {
+                        Var::Time => Op::Time,
+                        Var::State(i) => Op::State(i),
+                        Var::Param(i) => Op::Param(i),
+                        Var::Input(i) => {
+                            n_inputs = n_inputs.max(i as usize + 1);
+                            Op::Input(i)
+                        }
+                        Var::Unknown(i) => return Err(TapeError::UnresolvedUnknown(i)),
+                    },
+                    Node::Add(a, b) => Op::Add(s(a), s(b)),
+                    Node::Mul(a, b) => Op::Mul(s(a), s(b)),
+                    Node::Div(a, b) => Op::Div(s(a), s(b)),
+                    Node::Pow(a, b) => match pool.as_const(b) {
+                        Some(n) if n.fract() == 0.0 && n.abs() <= 16.0 => Op::Powi(s(a), n as i32),
+                        _ => Op::Pow(s(a), s(b)),
+                    },
+                    Node::F1(f, a) => Op::F1(f, s(a)),
+                    Node::F2(f, a, b) => Op::F2(f, s(a), s(b)),
+                    Node::Clamp(a, b, c) => Op::Clamp(s(a), s(b), s(c)),
+                    Node::IfPos(a, b, c) => Op::IfPos(s(a), s(b), s(c)),
+                    Node::Table(t, a) => {
+                        let local = *table_map.entry(t).or_insert_with(|| {
+                            tables.push(pool.table(t).clone());
+                            (tables.len() - 1) as u32
+                        });
+                        Op::Table(local, s(a))
+                    }
+                };
+                slot_of.insert(e, ops.len() as u32);
+                ops.push(op);
+            }
+            if !phase {
+                n_pre = ops.len();
+            }
+        }
+        let outputs = outputs.iter().map(|e| slot_of[e]).collect();
+        let slots = vec![f64::NAN; ops.len()];
+        Ok(Tape {
+            ops,
+            n_pre,
+            outputs,
+            tables,
+            slots,
+            n_inputs,
+        })
+    }
+
+    /// Number of outputs.
+    pub fn n_outputs(&self) -> usize {
+        self.outputs.len()
+    }
+
+    /// Number of instructions (a measure of the evaluation cost).
+    pub fn len(&self) -> usize {
+        self.ops.len()
+    }
+
+    /// True when the tape has no instruction.
+    pub fn is_empty(&self) -> bool {
+        self.ops.is_empty()
+    }
+
+    /// Number of external inputs the tape reads.
+    pub fn n_inputs(&self) -> usize {
+        self.n_inputs
+    }
+
+    /// Run the parameter-only prologue. Must be called before [`Tape::eval`] and again
+    /// whenever the parameters change.
+    pub fn set_params(&mut self, params: &[f64]) {
+        for k in 0..self.n_pre {
+            let v = self.exec(k, 0.0, &[], params, &[]);
+            self.slots[k] = v;
+        }
+    }
+
+    /// Evaluate all outputs at time `t` (s) and state `x` into `out`; `inputs` holds the
+    /// external inputs (may be empty when the tape reads none). Does not allocate.
+    pub fn eval(&mut self, t: f64, x: &[f64], inputs: &[f64], out: &mut [f64]) {
+        for k in self.n_pre..self.ops.len() {
+            let v = self.exec(k, t, x, &[], inputs);
+            self.slots[k] = v;
+        }
+        for (o, &s) in out.iter_mut().zip(&self.outputs) {
+            *o = self.slots[s as usize];
+        }
+    }
+
+    #[inline(always)]
+    fn exec(&self, k: usize, t: f64, x: &[f64], p: &[f64], u: &[f64]) -> f64 {
+        let s = &self.slots;
+        let g = |i: u32| s[i as usize];
+        match self.ops[k] {
+            Op::Const(c) => c,
+            Op::Time => t,
+            Op::State(i) => x.get(i as usize).copied().unwrap_or(f64::NAN),
+            Op::Param(i) => p.get(i as usize).copied().unwrap_or(f64::NAN),
+            Op::Input(i) => u.get(i as usize).copied().unwrap_or(0.0),
+            Op::Add(a, b) => g(a) + g(b),
+            Op::Mul(a, b) => g(a) * g(b),
+            Op::Div(a, b) => g(a) / g(b),
+            Op::Pow(a, b) => g(a).powf(g(b)),
+            Op::Powi(a, n) => g(a).powi(n),
+            Op::F1(f, a) => eval_f1(f, g(a)),
+            Op::F2(f, a, b) => eval_f2(f, g(a), g(b)),
+            Op::Clamp(a, lo, hi) => clamp(g(a), g(lo), g(hi)),
+            Op::IfPos(c, a, b) => {
+                if g(c) > 0.0 {
+                    g(a)
+                } else {
+                    g(b)
+                }
+            }
+            Op::Table(t, a) => self.tables[t as usize].eval(g(a)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tape_matches_direct_evaluation_and_hoists_parameters() {
+        let mut p = Pool::new();
+        let x = p.var(Var::State(0));
+        let k = p.var(Var::Param(0));
+        let m = p.var(Var::Param(1));
+        let km = p.div(k, m);
+        let sq = p.f1(Func1::Sqrt, km);
+        let e = p.mul(sq, x);
+        let e2 = p.powf(x, 3.0);
+        let mut tape = Tape::new(&p, &[e, e2]).unwrap();
+        assert_eq!(tape.n_pre, 5); // k, m, k/m, sqrt, and nothing else depends only on params
+        tape.set_params(&[4.0, 1.0]);
+        let mut out = [0.0; 2];
+        tape.eval(0.0, &[3.0], &[], &mut out);
+        assert_eq!(out, [6.0, 27.0]);
+        tape.set_params(&[9.0, 1.0]);
+        tape.eval(0.0, &[3.0], &[], &mut out);
+        assert_eq!(out[0], 9.0);
+        let direct = p.eval(e, &|v| match v {
+            Var::State(0) => 3.0,
+            Var::Param(0) => 9.0,
+            Var::Param(1) => 1.0,
+            _ => 0.0,
+        });
+        assert_eq!(direct, out[0]);
+    }
+
+    #[test]
+    fn unknowns_are_rejected() {
+        let mut p = Pool::new();
+        let z = p.var(Var::Unknown(3));
+        assert_eq!(
+            Tape::new(&p, &[z]).unwrap_err(),
+            TapeError::UnresolvedUnknown(3)
+        );
+    }
+}
