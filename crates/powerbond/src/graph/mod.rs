@@ -1,0 +1,391 @@
+//! The validated bond graph: elements, ports, domains, bonds and signal equations.
+//!
+//! A [`Model`] is what the file reader ([`crate::model`]) produces and what the
+//! compiler ([`crate::compile`]) consumes. Every physical quantity the equations refer
+//! to (the effort and flow of each bond, the stored quantity of each storage element,
+//! the output and states of each signal block) is a *symbol*: a [`Var::Unknown`] of the
+//! model's expression [`Pool`]. Constitutive laws are expressions of symbols, parameters
+//! and time; the compiler decides, after causality assignment, which symbol is computed
+//! from which.
+
+use crate::expr::{Pool, Var, E};
+use std::fmt;
+
+/// Physical domain of a port.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Domain {
+    /// Translational mechanics: effort force (N), flow velocity (m/s).
+    Translation,
+    /// Rotational mechanics: effort torque (N m), flow angular velocity (rad/s).
+    Rotation,
+    /// Electrical: effort voltage (V), flow current (A).
+    Electrical,
+    /// Hydraulic: effort pressure (Pa), flow volume flow (m^3/s).
+    Hydraulic,
+    /// Signal (information only, no power).
+    Signal,
+}
+
+impl Domain {
+    /// Parse a domain name as written in model files.
+    pub fn parse(s: &str) -> Option<Domain> {
+        Some(match s {
+            "translation" | "mechanical" | "mechanical-translation" | "translational" => {
+                Domain::Translation
+            }
+            "rotation" | "rotational" | "mechanical-rotation" => Domain::Rotation,
+            "electrical" | "electric" => Domain::Electrical,
+            "hydraulic" | "hydraulics" => Domain::Hydraulic,
+            "signal" => Domain::Signal,
+            _ => return None,
+        })
+    }
+
+    /// The names accepted by [`Domain::parse`] (canonical spelling).
+    pub const NAMES: [&'static str; 5] =
+        ["translation", "rotation", "electrical", "hydraulic", "signal"];
+
+    /// Canonical name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Domain::Translation => "translation",
+            Domain::Rotation => "rotation",
+            Domain::Electrical => "electrical",
+            Domain::Hydraulic => "hydraulic",
+            Domain::Signal => "signal",
+        }
+    }
+}
+
+impl fmt::Display for Domain {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A place in a model file (1-based line and column), for messages.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Loc {
+    /// File name as given by the user (may be empty for models built in code).
+    pub file: String,
+    /// 1-based line (0 when unknown).
+    pub line: usize,
+    /// 1-based column (0 when unknown).
+    pub col: usize,
+}
+
+impl fmt::Display for Loc {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match (self.file.is_empty(), self.line) {
+            (true, 0) => f.write_str("<model>"),
+            (false, 0) => f.write_str(&self.file),
+            (true, l) => write!(f, "line {l}, column {}", self.col),
+            (false, l) => write!(f, "{}:{l}:{}", self.file, self.col),
+        }
+    }
+}
+
+/// Index of a symbol (the `k` of `Var::Unknown(k)`).
+pub type SymId = u32;
+
+/// What a symbol stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SymbolKind {
+    /// Effort of bond `b`.
+    Effort(usize),
+    /// Flow of bond `b`.
+    Flow(usize),
+    /// Stored quantity (q of a C, p of an I; or the effort/flow for co-energy state
+    /// forms) of element `el`.
+    Stored(usize),
+    /// Output of signal equation `k`.
+    Signal(usize),
+    /// State `j` of signal block states.
+    BlockState(usize),
+}
+
+/// A named model quantity.
+#[derive(Clone, Debug)]
+pub struct Symbol {
+    /// Display name, e.g. `C1.q`, `b3.f`, `pid.out`.
+    pub name: String,
+    /// What it stands for.
+    pub kind: SymbolKind,
+}
+
+/// Law of a storage element (C or I).
+#[derive(Clone, Debug)]
+pub enum StorageLaw {
+    /// Linear: C: e = q / param; I: f = p / param.
+    Linear(E),
+    /// Nonlinear in the stored quantity: C: e = law(q); I: f = law(p); `law` refers to the
+    /// element's stored-quantity symbol.
+    Nonlinear(E),
+    /// Co-energy state: C: the state is the effort e with de/dt = f / cap; I: the state is
+    /// the flow with df/dt = e / cap; `cap` may depend on the state itself and on others.
+    CoenergyState(E),
+}
+
+/// Law of an R element.
+#[derive(Clone, Debug)]
+pub enum RLaw {
+    /// e = r f (r may be modulated).
+    Linear(E),
+    /// e = law(f): `law` refers to the element's local flow through `local_flow`.
+    EffortOfFlow(E),
+    /// f = law(e): `law` refers to the element's effort.
+    FlowOfEffort(E),
+}
+
+/// Element kind with its constitutive law.
+#[derive(Clone, Debug)]
+pub enum ElementKind {
+    /// Effort source: e = value.
+    Se(E),
+    /// Flow source: f = value.
+    Sf(E),
+    /// Capacitive storage.
+    C(StorageLaw),
+    /// Inertive storage.
+    I(StorageLaw),
+    /// Resistor.
+    R(RLaw),
+    /// Transformer: e1 = ratio e2, f2 = ratio f1.
+    TF(E),
+    /// Gyrator: e1 = ratio f2, e2 = ratio f1.
+    GY(E),
+    /// 0-junction (common effort).
+    Zero,
+    /// 1-junction (common flow).
+    One,
+}
+
+impl ElementKind {
+    /// Short type name (`Se`, `C`, `0`, ...).
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            ElementKind::Se(_) => "Se",
+            ElementKind::Sf(_) => "Sf",
+            ElementKind::C(_) => "C",
+            ElementKind::I(_) => "I",
+            ElementKind::R(_) => "R",
+            ElementKind::TF(_) => "TF",
+            ElementKind::GY(_) => "GY",
+            ElementKind::Zero => "0",
+            ElementKind::One => "1",
+        }
+    }
+
+    /// True for 0- and 1-junctions.
+    pub fn is_junction(&self) -> bool {
+        matches!(self, ElementKind::Zero | ElementKind::One)
+    }
+
+    /// True for TF and GY.
+    pub fn is_two_port(&self) -> bool {
+        matches!(self, ElementKind::TF(_) | ElementKind::GY(_))
+    }
+}
+
+/// A bond-graph element.
+#[derive(Clone, Debug)]
+pub struct Element {
+    /// Unique name.
+    pub name: String,
+    /// Kind and law.
+    pub kind: ElementKind,
+    /// Declared domain of each port (one-ports: `[d]`; TF/GY: `[d1, d2]`; junctions:
+    /// `[d]`, shared by all bonds).
+    pub domains: Vec<Option<Domain>>,
+    /// Symbol of the stored quantity (C and I only).
+    pub stored: Option<SymId>,
+    /// Initial value of the stored quantity (expression of parameters), C and I only.
+    pub initial: Option<E>,
+    /// Where it was declared.
+    pub loc: Loc,
+    /// Component instance it was expanded from, if any.
+    pub component: Option<String>,
+}
+
+/// A bond, with positive power from `from` to `to`.
+#[derive(Clone, Debug)]
+pub struct Bond {
+    /// Name (`b1`, ... unless given).
+    pub name: String,
+    /// Source element index.
+    pub from: usize,
+    /// Port index at the source (0 for one-ports and junctions; 0 or 1 for TF/GY).
+    pub from_port: usize,
+    /// Target element index.
+    pub to: usize,
+    /// Port index at the target.
+    pub to_port: usize,
+    /// Effort symbol.
+    pub e: SymId,
+    /// Flow symbol.
+    pub f: SymId,
+    /// Where it was declared.
+    pub loc: Loc,
+}
+
+/// An algebraic signal equation `sym = def`.
+#[derive(Clone, Debug)]
+pub struct SignalEq {
+    /// Output symbol.
+    pub sym: SymId,
+    /// Defining expression.
+    pub def: E,
+    /// Owning block name.
+    pub block: String,
+    /// Where it was declared.
+    pub loc: Loc,
+}
+
+/// A state of a signal block (always integrated): `d sym / dt = deriv`.
+#[derive(Clone, Debug)]
+pub struct BlockState {
+    /// State symbol.
+    pub sym: SymId,
+    /// Initial value (expression of parameters).
+    pub initial: E,
+    /// Time derivative.
+    pub deriv: E,
+    /// Owning block name.
+    pub block: String,
+}
+
+/// A model parameter.
+#[derive(Clone, Debug)]
+pub struct Param {
+    /// Name.
+    pub name: String,
+    /// SI value (for derived parameters, the value at definition time).
+    pub value: f64,
+    /// Expression in other parameters for derived parameters.
+    pub derived: Option<E>,
+    /// Dimension, when the value was given with a unit.
+    pub dim: Option<crate::units::Dimension>,
+    /// Unit as written, for display.
+    pub unit: Option<String>,
+    /// Description.
+    pub description: String,
+    /// Where it was declared.
+    pub loc: Loc,
+}
+
+/// A named output (a column of the result table).
+#[derive(Clone, Debug)]
+pub struct Output {
+    /// Column name.
+    pub name: String,
+    /// Expression.
+    pub expr: E,
+    /// Where it was declared.
+    pub loc: Loc,
+}
+
+/// Default simulation settings of a model (all overridable).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimSettings {
+    /// Start time (s).
+    pub t_start: f64,
+    /// End time (s).
+    pub t_end: f64,
+    /// Output interval (s).
+    pub dt_out: f64,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance (in the units of each state).
+    pub atol: f64,
+    /// Solver name (see `powerbond simulate --help`).
+    pub solver: String,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        SimSettings {
+            t_start: 0.0,
+            t_end: 1.0,
+            dt_out: 0.01,
+            rtol: 1e-6,
+            atol: 1e-9,
+            solver: "auto".into(),
+        }
+    }
+}
+
+/// A whole validated model.
+#[derive(Clone, Debug, Default)]
+pub struct Model {
+    /// Model name.
+    pub name: String,
+    /// Free-text description.
+    pub description: String,
+    /// Expression arena for every law of the model.
+    pub pool: Pool,
+    /// Parameters (`Var::Param(i)` is `params[i]`).
+    pub params: Vec<Param>,
+    /// Symbols (`Var::Unknown(k)` is `symbols[k]`).
+    pub symbols: Vec<Symbol>,
+    /// Elements.
+    pub elements: Vec<Element>,
+    /// Bonds.
+    pub bonds: Vec<Bond>,
+    /// Algebraic signal equations.
+    pub signals: Vec<SignalEq>,
+    /// Signal block states.
+    pub block_states: Vec<BlockState>,
+    /// Named outputs.
+    pub outputs: Vec<Output>,
+    /// Default simulation settings.
+    pub sim: SimSettings,
+}
+
+impl Model {
+    /// A new symbol.
+    pub fn add_symbol(&mut self, name: impl Into<String>, kind: SymbolKind) -> SymId {
+        let id = self.symbols.len() as SymId;
+        let name = name.into();
+        self.pool.set_name(Var::Unknown(id), name.clone());
+        self.symbols.push(Symbol { name, kind });
+        id
+    }
+
+    /// Expression of a symbol.
+    pub fn sym(&mut self, s: SymId) -> E {
+        self.pool.var(Var::Unknown(s))
+    }
+
+    /// Index of a parameter by name.
+    pub fn param_index(&self, name: &str) -> Option<usize> {
+        self.params.iter().position(|p| p.name == name)
+    }
+
+    /// Index of an element by name.
+    pub fn element_index(&self, name: &str) -> Option<usize> {
+        self.elements.iter().position(|e| e.name == name)
+    }
+
+    /// The bonds attached to element `el`, in declaration order, as (bond index, port).
+    pub fn bonds_of(&self, el: usize) -> Vec<(usize, usize)> {
+        let mut v = Vec::new();
+        for (k, b) in self.bonds.iter().enumerate() {
+            if b.from == el {
+                v.push((k, b.from_port));
+            }
+            if b.to == el {
+                v.push((k, b.to_port));
+            }
+        }
+        v
+    }
+
+    /// +1 when bond `b` points into element `el`, -1 when it points out of it.
+    pub fn sign_into(&self, b: usize, el: usize) -> f64 {
+        if self.bonds[b].to == el {
+            1.0
+        } else {
+            -1.0
+        }
+    }
+}

@@ -1,0 +1,236 @@
+//! The model as written: names and strings with their places, before validation.
+//!
+//! The file reader fills a [`ModelSpec`]; so can Rust code (see the builder methods) and
+//! component expansion. [`ModelSpec::build`](super::build) validates it into a
+//! [`crate::graph::Model`].
+
+use crate::graph::{Loc, SimSettings};
+
+/// A value as written: a number (SI), a text (a quantity with unit or an expression),
+/// or a list.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// A plain number, taken as SI.
+    Number(f64),
+    /// A quantity with unit ("70 bar") or an expression ("K_p * 2").
+    Text(String),
+    /// A list of values.
+    List(Vec<Spanned>),
+    /// A boolean.
+    Bool(bool),
+}
+
+/// A value with its place. `loc` points at the first character of the text (after the
+/// opening quote), so offsets inside the text add to its column.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spanned {
+    /// The value.
+    pub value: Value,
+    /// Where it was written.
+    pub loc: Loc,
+}
+
+impl Spanned {
+    /// A value without a place (for models built in code).
+    pub fn new(value: Value) -> Self {
+        Spanned {
+            value,
+            loc: Loc::default(),
+        }
+    }
+
+    /// The place of byte `offset` within a text value on one line.
+    pub fn loc_at(&self, offset: usize) -> Loc {
+        let mut l = self.loc.clone();
+        if l.line > 0 {
+            if let Value::Text(s) = &self.value {
+                l.col += s.get(..offset).map(|p| p.chars().count()).unwrap_or(offset);
+            }
+        }
+        l
+    }
+}
+
+impl From<f64> for Spanned {
+    fn from(v: f64) -> Self {
+        Spanned::new(Value::Number(v))
+    }
+}
+
+impl From<&str> for Spanned {
+    fn from(v: &str) -> Self {
+        Spanned::new(Value::Text(v.to_string()))
+    }
+}
+
+/// A named field of an element or block (`C = "1 uF"`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Field {
+    /// Key.
+    pub key: String,
+    /// Where the key was written.
+    pub key_loc: Loc,
+    /// Value.
+    pub value: Spanned,
+}
+
+/// A parameter declaration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamSpec {
+    /// Name.
+    pub name: String,
+    /// Value: number, quantity or expression of other parameters.
+    pub value: Spanned,
+    /// Description.
+    pub description: String,
+    /// Where the name was written.
+    pub loc: Loc,
+}
+
+/// An element, a signal block or a component instance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ItemSpec {
+    /// Name (unique among elements, blocks and components).
+    pub name: String,
+    /// Type name as written (`C`, `MSe`, `0`, `step`, `servovalve`, ...).
+    pub type_name: String,
+    /// Where the type was written.
+    pub type_loc: Loc,
+    /// Other fields.
+    pub fields: Vec<Field>,
+    /// Where the name was written.
+    pub loc: Loc,
+    /// Component instance this item came from.
+    pub component: Option<String>,
+}
+
+impl ItemSpec {
+    /// The field with this key.
+    pub fn field(&self, key: &str) -> Option<&Field> {
+        self.fields.iter().find(|f| f.key == key)
+    }
+}
+
+/// A bond as written: `from -> to`, each `element` or `element.port`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BondSpec {
+    /// Optional bond name.
+    pub name: Option<String>,
+    /// Power source end.
+    pub from: String,
+    /// Where the source end was written.
+    pub from_loc: Loc,
+    /// Power target end.
+    pub to: String,
+    /// Where the target end was written.
+    pub to_loc: Loc,
+}
+
+/// An output column.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputSpec {
+    /// Column name.
+    pub name: String,
+    /// Expression.
+    pub value: Spanned,
+    /// Where the name was written.
+    pub loc: Loc,
+}
+
+/// A whole model as written.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ModelSpec {
+    /// File the model came from (for messages).
+    pub file: String,
+    /// Model name.
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// Parameters, in order.
+    pub params: Vec<ParamSpec>,
+    /// Bond-graph elements.
+    pub elements: Vec<ItemSpec>,
+    /// Component instances.
+    pub components: Vec<ItemSpec>,
+    /// Signal blocks.
+    pub blocks: Vec<ItemSpec>,
+    /// Bonds.
+    pub bonds: Vec<BondSpec>,
+    /// Outputs; when empty every state becomes an output.
+    pub outputs: Vec<OutputSpec>,
+    /// Simulation defaults.
+    pub sim: SimSettings,
+}
+
+impl ModelSpec {
+    /// An empty model with a name.
+    pub fn new(name: impl Into<String>) -> Self {
+        ModelSpec {
+            name: name.into(),
+            ..Default::default()
+        }
+    }
+
+    /// Add a parameter.
+    pub fn param(&mut self, name: &str, value: impl Into<Spanned>) -> &mut Self {
+        self.params.push(ParamSpec {
+            name: name.into(),
+            value: value.into(),
+            description: String::new(),
+            loc: Loc::default(),
+        });
+        self
+    }
+
+    /// Add an element with its fields.
+    pub fn element(&mut self, name: &str, type_name: &str, fields: &[(&str, Spanned)]) -> &mut Self {
+        self.elements.push(item(name, type_name, fields));
+        self
+    }
+
+    /// Add a signal block with its fields.
+    pub fn block(&mut self, name: &str, type_name: &str, fields: &[(&str, Spanned)]) -> &mut Self {
+        self.blocks.push(item(name, type_name, fields));
+        self
+    }
+
+    /// Add a bond `from -> to`.
+    pub fn bond(&mut self, from: &str, to: &str) -> &mut Self {
+        self.bonds.push(BondSpec {
+            name: None,
+            from: from.into(),
+            from_loc: Loc::default(),
+            to: to.into(),
+            to_loc: Loc::default(),
+        });
+        self
+    }
+
+    /// Add an output column.
+    pub fn output(&mut self, name: &str, expr: &str) -> &mut Self {
+        self.outputs.push(OutputSpec {
+            name: name.into(),
+            value: expr.into(),
+            loc: Loc::default(),
+        });
+        self
+    }
+}
+
+fn item(name: &str, type_name: &str, fields: &[(&str, Spanned)]) -> ItemSpec {
+    ItemSpec {
+        name: name.into(),
+        type_name: type_name.into(),
+        type_loc: Loc::default(),
+        fields: fields
+            .iter()
+            .map(|(k, v)| Field {
+                key: (*k).into(),
+                key_loc: Loc::default(),
+                value: v.clone(),
+            })
+            .collect(),
+        loc: Loc::default(),
+        component: None,
+    }
+}
