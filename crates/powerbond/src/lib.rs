@@ -1,9 +1,12 @@
 //! powerbond: bond-graph modelling and simulation.
 //!
 //! The data flow, one module per stage:
-//! `model` (file → raw model) → `graph` (validated bond graph) → `causality`
-//! (causal strokes) → `compile` (state equations in the `expr` IR) → `solve`
+//! [`model`] (file → validated [`graph::Model`]) → [`causality`] (causal strokes) →
+//! [`compile`] (state equations in the [`expr`] IR, exact Jacobian) → [`solve`]
 //! (trajectories).
 
+pub mod components;
 pub mod expr;
+pub mod graph;
+pub mod model;
 pub mod units;

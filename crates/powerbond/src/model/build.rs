@@ -616,10 +616,11 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
                 if slots.is_empty() {
                     continue; // junction
                 }
-                let chosen = match (pass, p) {
-                    (0, Some(p)) => p,
-                    (0, None) | (1, Some(_)) => continue,
-                    (_, None) => {
+                let chosen = match p {
+                    Some(p) if pass == 0 => p,
+                    Some(_) => continue,
+                    None if pass == 0 => continue,
+                    None => {
                         if slots.len() == 2 {
                             let pref = if is_to { 0 } else { 1 };
                             if slots[pref].is_none() {
@@ -1615,7 +1616,7 @@ fn build_block(
             def = ctx.model.pool.table_lookup(t, arg);
         }
         "expression" => def = need(ctx, "expr")?,
-        _ => unreachable_block(&b.type_name)?,
+        other => return unreachable_block(other),
     }
     for (s, x0, d) in state_defs {
         if ctx.model.pool.depends_on(x0, |v| !matches!(v, Var::Param(_))) {

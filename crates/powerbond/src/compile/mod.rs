@@ -1,0 +1,431 @@
+//! From a causal bond graph to state equations: [`compile`] turns a [`Model`] into a
+//! [`System`] (states, right-hand side, exact sparse Jacobian, outputs, events, energy).
+//!
+//! Every bond effort and flow, stored quantity and signal is a symbol with one defining
+//! equation chosen by causality. Symbols are resolved in dependency order (Tarjan's
+//! strongly connected components); a component with a cycle is an algebraic loop: its
+//! tear symbols stay unknown, and the loop equations are solved exactly when they are
+//! linear in the unknowns. Storage elements in derivative causality contribute unknowns
+//! whose equations involve the state derivatives; for linear storage these equations
+//! are linear and are eliminated the same way, which leaves one state with the
+//! combined parameter (m1 + m2, J1 + r^2 J2, C1 + C2, L + K^2 C).
+
+mod resolve;
+mod system;
+
+pub use system::{CausalReport, EnergyColumns, LoopInfo, StrokeInfo, System};
+
+use crate::causality::{self, CausalBond, CausalNode, EffortSetter, NodeKind, RPreference};
+use crate::expr::{Pool, Var, E};
+use crate::graph::{ElementKind, Model, RLaw, StorageLaw, SymId, SymbolKind};
+use std::collections::HashMap;
+
+/// What can go wrong turning a valid model into equations.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CompileError {
+    /// Causality could not be assigned.
+    #[error("causality: {0}")]
+    Causality(#[from] causality::CausalityError),
+    /// A storage element in derivative causality whose law is not linear.
+    #[error("element '{element}' ends in derivative causality, but its law is not linear with a constant parameter, so it cannot be eliminated; {hint}")]
+    DerivativeNonlinear {
+        /// Element name.
+        element: String,
+        /// What to change.
+        hint: String,
+    },
+    /// An algebraic loop that is not linear in its unknowns (no Newton solver for it).
+    #[error("nonlinear algebraic loop through {}: unknowns {}; the loop cannot be solved explicitly (add a small storage element to break it, or write the law in the other causal form)", elements.join(", "), unknowns.join(", "))]
+    NonlinearLoop {
+        /// Unknown symbols of the loop.
+        unknowns: Vec<String>,
+        /// Elements on the loop.
+        elements: Vec<String>,
+    },
+    /// A linear loop whose matrix is singular.
+    #[error("the algebraic loop through {} is singular (its equations do not determine {})", elements.join(", "), unknowns.join(", "))]
+    SingularLoop {
+        /// Unknown symbols of the loop.
+        unknowns: Vec<String>,
+        /// Elements on the loop.
+        elements: Vec<String>,
+    },
+    /// Signal blocks that feed each other without a state in between.
+    #[error("signal blocks form a cycle without a state (algebraic loop of signals): {}", blocks.join(" -> "))]
+    SignalLoop {
+        /// Blocks on the cycle.
+        blocks: Vec<String>,
+    },
+    /// An internal inconsistency (a bug): please report it.
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+/// Options of [`compile`].
+#[derive(Clone, Debug, Default)]
+pub struct CompileOptions {
+    /// Add the energy columns (stored energy, power in, power dissipated, their
+    /// integrals and the balance residual) as outputs, and two quadrature states.
+    pub energy: bool,
+}
+
+/// Compile a model into a [`System`].
+pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileError> {
+    let mut pool = model.pool.clone();
+    // ---- causality
+    let nodes: Vec<CausalNode> = model
+        .elements
+        .iter()
+        .map(|e| CausalNode {
+            name: e.name.clone(),
+            kind: match &e.kind {
+                ElementKind::Se(_) => NodeKind::Se,
+                ElementKind::Sf(_) => NodeKind::Sf,
+                ElementKind::C(_) => NodeKind::C,
+                ElementKind::I(_) => NodeKind::I,
+                ElementKind::R(_) => NodeKind::R,
+                ElementKind::TF(_) => NodeKind::TF,
+                ElementKind::GY(_) => NodeKind::GY,
+                ElementKind::Zero => NodeKind::Zero,
+                ElementKind::One => NodeKind::One,
+            },
+            r_preference: match &e.kind {
+                ElementKind::R(RLaw::EffortOfFlow(_)) => RPreference::SetsEffort,
+                ElementKind::R(RLaw::FlowOfEffort(_)) => RPreference::SetsFlow,
+                _ => RPreference::None,
+            },
+        })
+        .collect();
+    let bonds: Vec<CausalBond> = model
+        .bonds
+        .iter()
+        .map(|b| CausalBond {
+            name: b.name.clone(),
+            from: b.from,
+            to: b.to,
+        })
+        .collect();
+    let caus = causality::assign(&nodes, &bonds)?;
+    // Does element `el` set the effort of bond `b`?
+    let sets_effort = |b: usize, el: usize| -> bool {
+        let bond = &model.bonds[b];
+        match caus.effort_setter[b] {
+            EffortSetter::From => bond.from == el,
+            EffortSetter::To => bond.to == el,
+        }
+    };
+
+    let n_sym = model.symbols.len();
+    let mut defs: Vec<Option<E>> = vec![None; n_sym];
+    let mut deriv_unknowns: Vec<DerivUnknown> = Vec::new();
+    let mut states: Vec<StateDef> = Vec::new();
+    let usym = |pool: &mut Pool, s: SymId| pool.var(Var::Unknown(s));
+
+    for (el, e) in model.elements.iter().enumerate() {
+        let bl = model.bonds_of(el);
+        match &e.kind {
+            ElementKind::Se(v) => {
+                let (b, _) = bl[0];
+                defs[model.bonds[b].e as usize] = Some(*v);
+            }
+            ElementKind::Sf(v) => {
+                let (b, _) = bl[0];
+                defs[model.bonds[b].f as usize] = Some(*v);
+            }
+            ElementKind::C(law) | ElementKind::I(law) => {
+                let is_c = matches!(e.kind, ElementKind::C(_));
+                let (b, _) = bl[0];
+                let bond = &model.bonds[b];
+                let s = model.sign_into(b, el);
+                let stored = e.stored.ok_or_else(|| {
+                    CompileError::Internal(format!("storage {} has no stored symbol", e.name))
+                })?;
+                let integral = sets_effort(b, el) == is_c;
+                let sign = pool.c(s);
+                let e_b = usym(&mut pool, bond.e);
+                let f_b = usym(&mut pool, bond.f);
+                let f_local = pool.mul(sign, f_b);
+                let st = usym(&mut pool, stored);
+                if integral {
+                    let idx = states.len() as u32;
+                    let xv = pool.var(Var::State(idx));
+                    defs[stored as usize] = Some(xv);
+                    let name = model.symbols[stored as usize].name.clone();
+                    pool.set_name(Var::State(idx), name.clone());
+                    // output of the element: C -> effort, I -> local flow
+                    let (out_sym, deriv) = match law {
+                        StorageLaw::Linear(p) => {
+                            let o = pool.div(st, *p);
+                            (o, if is_c { f_local } else { e_b })
+                        }
+                        StorageLaw::Nonlinear(l) => (*l, if is_c { f_local } else { e_b }),
+                        StorageLaw::CoenergyState(cap) => {
+                            let inflow = if is_c { f_local } else { e_b };
+                            (st, pool.div(inflow, *cap))
+                        }
+                    };
+                    if is_c {
+                        defs[bond.e as usize] = Some(out_sym);
+                    } else {
+                        // f_b = s * f_local
+                        defs[bond.f as usize] = Some(pool.mul(sign, out_sym));
+                    }
+                    let initial = e.initial.unwrap_or_else(|| pool.c(0.0));
+                    states.push(StateDef {
+                        name,
+                        initial,
+                        deriv,
+                        element: Some(el),
+                    });
+                } else {
+                    // Derivative causality: only linear storage with a parameter-only value.
+                    let StorageLaw::Linear(p) = law else {
+                        return Err(CompileError::DerivativeNonlinear {
+                            element: e.name.clone(),
+                            hint: "give it a linear law (C or I) or add a compliance/inertia that takes the integral causality".into(),
+                        });
+                    };
+                    if pool.depends_on(*p, |v| !matches!(v, Var::Param(_))) {
+                        return Err(CompileError::DerivativeNonlinear {
+                            element: e.name.clone(),
+                            hint: "its parameter is modulated (depends on signals or states)"
+                                .into(),
+                        });
+                    }
+                    // C: receives effort e_b, outputs f_local = C de/dt -> unknown f_b.
+                    // I: receives f_local, outputs e_b = I df_local/dt -> unknown e_b.
+                    let (unknown, input) = if is_c {
+                        (bond.f, e_b)
+                    } else {
+                        (bond.e, f_local)
+                    };
+                    let q = pool.mul(*p, input);
+                    defs[stored as usize] = Some(q);
+                    deriv_unknowns.push(DerivUnknown {
+                        sym: unknown,
+                        input,
+                        param: *p,
+                        out_sign: if is_c { s } else { 1.0 },
+                        element: el,
+                    });
+                }
+            }
+            ElementKind::R(law) => {
+                let (b, _) = bl[0];
+                let bond = &model.bonds[b];
+                let s = model.sign_into(b, el);
+                let sign = pool.c(s);
+                let e_b = usym(&mut pool, bond.e);
+                let f_b = usym(&mut pool, bond.f);
+                let f_local = pool.mul(sign, f_b);
+                let r_sets_effort = sets_effort(b, el);
+                match (law, r_sets_effort) {
+                    (RLaw::Linear(r), true) => defs[bond.e as usize] = Some(pool.mul(*r, f_local)),
+                    (RLaw::Linear(r), false) => {
+                        let fl = pool.div(e_b, *r);
+                        defs[bond.f as usize] = Some(pool.mul(sign, fl));
+                    }
+                    (RLaw::EffortOfFlow(l), true) => defs[bond.e as usize] = Some(*l),
+                    (RLaw::FlowOfEffort(l), false) => {
+                        defs[bond.f as usize] = Some(pool.mul(sign, *l))
+                    }
+                    // The law is written in the other form: the output is an unknown
+                    // with an implicit equation law(output) = input.
+                    (RLaw::EffortOfFlow(l), false) => {
+                        // e = l(f): unknown f_b with residual e_b - l(f_b)
+                        let res = pool.sub(e_b, *l);
+                        implicit_def(&mut defs, bond.f, f_b, res, &mut pool);
+                    }
+                    (RLaw::FlowOfEffort(l), true) => {
+                        // f_local = l(e): unknown e_b with residual f_local - l(e_b)
+                        let res = pool.sub(f_local, *l);
+                        implicit_def(&mut defs, bond.e, e_b, res, &mut pool);
+                    }
+                }
+            }
+            ElementKind::TF(n) | ElementKind::GY(n) => {
+                let is_tf = matches!(e.kind, ElementKind::TF(_));
+                let (mut b1, mut b2) = (usize::MAX, usize::MAX);
+                for &(b, p) in &bl {
+                    if p == 0 {
+                        b1 = b
+                    } else {
+                        b2 = b
+                    }
+                }
+                if b1 == usize::MAX || b2 == usize::MAX {
+                    return Err(CompileError::Internal(format!(
+                        "two-port {} lacks a port",
+                        e.name
+                    )));
+                }
+                let (bd1, bd2) = (&model.bonds[b1], &model.bonds[b2]);
+                // local: f1 flows into port 1, f2 out of port 2
+                let s1 = if bd1.to == el { 1.0 } else { -1.0 };
+                let s2 = if bd2.from == el { 1.0 } else { -1.0 };
+                let (e1, f1b, e2, f2b) = (
+                    usym(&mut pool, bd1.e),
+                    usym(&mut pool, bd1.f),
+                    usym(&mut pool, bd2.e),
+                    usym(&mut pool, bd2.f),
+                );
+                let c1 = pool.c(s1);
+                let c2 = pool.c(s2);
+                let f1 = pool.mul(c1, f1b);
+                let f2 = pool.mul(c2, f2b);
+                if is_tf {
+                    // e1 = n e2, f2 = n f1
+                    if sets_effort(b1, el) {
+                        defs[bd1.e as usize] = Some(pool.mul(*n, e2));
+                        let nf1 = pool.mul(*n, f1);
+                        defs[bd2.f as usize] = Some(pool.mul(c2, nf1));
+                    } else {
+                        defs[bd2.e as usize] = Some(pool.div(e1, *n));
+                        let f2n = pool.div(f2, *n);
+                        defs[bd1.f as usize] = Some(pool.mul(c1, f2n));
+                    }
+                } else {
+                    // e1 = r f2, e2 = r f1
+                    if sets_effort(b1, el) {
+                        defs[bd1.e as usize] = Some(pool.mul(*n, f2));
+                        defs[bd2.e as usize] = Some(pool.mul(*n, f1));
+                    } else {
+                        let a = pool.div(e1, *n);
+                        defs[bd2.f as usize] = Some(pool.mul(c2, a));
+                        let b = pool.div(e2, *n);
+                        defs[bd1.f as usize] = Some(pool.mul(c1, b));
+                    }
+                }
+            }
+            ElementKind::Zero | ElementKind::One => {
+                let zero = matches!(e.kind, ElementKind::Zero);
+                // The strong bond: 0: the neighbour sets the effort; 1: the junction sets it.
+                let strong = bl
+                    .iter()
+                    .map(|&(b, _)| b)
+                    .find(|&b| sets_effort(b, el) != zero)
+                    .ok_or_else(|| {
+                        CompileError::Internal(format!("junction {} has no strong bond", e.name))
+                    })?;
+                let s_strong = model.sign_into(strong, el);
+                let mut sum = pool.c(0.0);
+                for &(b, _) in &bl {
+                    if b == strong {
+                        continue;
+                    }
+                    let bond = &model.bonds[b];
+                    let sk = model.sign_into(b, el);
+                    let (common_sym, other) = if zero {
+                        (model.bonds[strong].e, bond.f)
+                    } else {
+                        (model.bonds[strong].f, bond.e)
+                    };
+                    let common = usym(&mut pool, common_sym);
+                    if zero {
+                        defs[bond.e as usize] = Some(common);
+                    } else {
+                        defs[bond.f as usize] = Some(common);
+                    }
+                    let v = usym(&mut pool, other);
+                    let c = pool.c(sk);
+                    let t = pool.mul(c, v);
+                    sum = pool.add(sum, t);
+                }
+                // s_strong x_strong + sum = 0
+                let c = pool.c(-s_strong);
+                let v = pool.mul(c, sum);
+                let target = if zero {
+                    model.bonds[strong].f
+                } else {
+                    model.bonds[strong].e
+                };
+                defs[target as usize] = Some(v);
+            }
+        }
+    }
+    // Signals and block states.
+    for s in &model.signals {
+        defs[s.sym as usize] = Some(s.def);
+    }
+    for bs in &model.block_states {
+        let idx = states.len() as u32;
+        let xv = pool.var(Var::State(idx));
+        let name = model.symbols[bs.sym as usize].name.clone();
+        pool.set_name(Var::State(idx), name.clone());
+        defs[bs.sym as usize] = Some(xv);
+        states.push(StateDef {
+            name,
+            initial: bs.initial,
+            deriv: bs.deriv,
+            element: None,
+        });
+    }
+    for du in &deriv_unknowns {
+        defs[du.sym as usize] = None; // an unknown, solved below
+    }
+    // Every symbol must now have a definition, except derivative unknowns.
+    for (k, d) in defs.iter().enumerate() {
+        if d.is_none() && !deriv_unknowns.iter().any(|u| u.sym as usize == k) {
+            return Err(CompileError::Internal(format!(
+                "symbol {} has no defining equation after causality",
+                model.symbols[k].name
+            )));
+        }
+    }
+
+    let mut res = resolve::Resolver::new(model, &mut pool, defs, &deriv_unknowns);
+    res.run()?;
+    let resolved = res.finish(&states, &deriv_unknowns)?;
+    system::build(model, pool, &caus, states, resolved, &deriv_unknowns, opts)
+}
+
+/// An implicit definition: the symbol is an unknown of a 1x1 loop with this residual.
+fn implicit_def(defs: &mut [Option<E>], sym: SymId, var: E, residual: E, pool: &mut Pool) {
+    // sym = sym + residual  (fixed point form; the loop solver sees the cycle and solves
+    // residual = 0 for sym exactly when it is linear)
+    defs[sym as usize] = Some(pool.add(var, residual));
+}
+
+/// A state of the compiled system.
+#[derive(Clone, Debug)]
+pub(crate) struct StateDef {
+    pub name: String,
+    pub initial: E,
+    /// Derivative in terms of symbols.
+    pub deriv: E,
+    pub element: Option<usize>,
+}
+
+/// The unknown output of a storage element in derivative causality.
+#[derive(Clone, Debug)]
+pub(crate) struct DerivUnknown {
+    /// The unknown symbol (C: bond flow; I: bond effort).
+    pub sym: SymId,
+    /// What the element receives (C: effort; I: local flow), in symbols.
+    pub input: E,
+    /// Its parameter (C or I).
+    pub param: E,
+    /// sym = out_sign * param * d(input)/dt.
+    pub out_sign: f64,
+    /// Element index.
+    pub element: usize,
+}
+
+/// Names of the elements a symbol belongs to (for messages).
+pub(crate) fn elements_of_symbol(model: &Model, s: SymId) -> Vec<String> {
+    match model.symbols[s as usize].kind {
+        SymbolKind::Effort(b) | SymbolKind::Flow(b) => {
+            let bond = &model.bonds[b];
+            vec![
+                model.elements[bond.from].name.clone(),
+                model.elements[bond.to].name.clone(),
+            ]
+        }
+        SymbolKind::Stored(el) => vec![model.elements[el].name.clone()],
+        SymbolKind::Signal(k) => vec![model.signals.get(k).map(|s| s.block.clone()).unwrap_or_default()],
+        SymbolKind::BlockState(_) => vec![],
+    }
+}
+
+/// Map from symbol to its resolved expression.
+pub(crate) type Resolved = HashMap<SymId, E>;

@@ -1,0 +1,23 @@
+//! The model file format: reading, and validation into a [`crate::graph::Model`].
+//!
+//! The format is TOML, described with examples in docs/model-format.md.
+
+mod build;
+mod error;
+mod spec;
+mod toml;
+
+pub use build::{build, BLOCK_TYPES, ELEMENT_TYPES};
+pub use error::{ErrorKind, ModelError, SourceMap};
+pub use spec::{BondSpec, Field, ItemSpec, ModelSpec, OutputSpec, ParamSpec, Spanned, Value};
+pub use toml::{read_model_file, read_model_str, text_of, FORMAT_VERSION};
+
+/// Read and validate a model file.
+pub fn load(path: &std::path::Path) -> Result<crate::graph::Model, ModelError> {
+    build(&read_model_file(path)?)
+}
+
+/// Read and validate a model from text (`file` names it in messages).
+pub fn load_str(file: &str, text: &str) -> Result<crate::graph::Model, ModelError> {
+    build(&read_model_str(file, text)?)
+}
