@@ -2,9 +2,11 @@
 //!
 //! The data flow, one module per stage:
 //! [`model`] (file → validated [`graph::Model`]) → [`causality`] (causal strokes) →
-//! [`compile`] (state equations in the [`expr`] IR, exact Jacobian) → [`solve`]
+//! [`compile`] (state equations in the [`expr`] IR, exact Jacobian) → `solve`
 //! (trajectories).
 
+pub mod causality;
+pub mod compile;
 pub mod components;
 pub mod expr;
 pub mod graph;
