@@ -1,4 +1,332 @@
-//! The `powerbond` command-line tool.
-fn main() {
-    println!("powerbond");
+//! The `powerbond` command-line tool: thin glue over the `powerbond` library.
+//!
+//! Exit codes: 0 success; 1 an I/O or internal problem; 2 bad input (model file,
+//! arguments, parameters); 3 the simulation failed (what was computed is still written).
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use powerbond::compile::{compile, CompileOptions, System};
+use powerbond::graph::Model;
+use powerbond::solve::{solve, Method, SolverOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "powerbond",
+    version,
+    about = "Bond-graph modelling and simulation: causality, state equations, stiff solvers",
+    long_about = None
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Read and validate a model, assign causality and derive its equations; print a summary.
+    Check {
+        /// Model file (TOML).
+        file: PathBuf,
+    },
+    /// Print every bond's causal stroke and the elements in derivative causality or in loops.
+    Causality {
+        /// Model file (TOML).
+        file: PathBuf,
+        /// Also print the assignment procedure step by step.
+        #[arg(long)]
+        steps: bool,
+    },
+    /// Print the state equations.
+    Equations {
+        /// Model file (TOML).
+        file: PathBuf,
+        /// Print LaTeX instead of text.
+        #[arg(long)]
+        latex: bool,
+    },
+    /// Simulate a model and write its outputs as CSV.
+    Simulate(SimArgs),
+}
+
+#[derive(clap::Args)]
+struct SimArgs {
+    /// Model file (TOML).
+    file: PathBuf,
+    /// End time (s); default from the model's [simulation].
+    #[arg(long)]
+    t_end: Option<f64>,
+    /// Output interval (s).
+    #[arg(long)]
+    dt_out: Option<f64>,
+    /// CSV file to write (default: standard output).
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+    /// Override a parameter: NAME=VALUE, the value with an optional unit ("R=2 kOhm").
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
+    /// Solver: auto, bdf, esdirk, explicit (rk45), rk4:H, rosenbrock:H (fixed step H in s).
+    #[arg(long)]
+    solver: Option<String>,
+    /// Relative tolerance.
+    #[arg(long)]
+    rtol: Option<f64>,
+    /// Absolute tolerance.
+    #[arg(long)]
+    atol: Option<f64>,
+    /// Add energy columns: E_stored, P_in, P_diss, E_in, E_diss, E_residual.
+    #[arg(long)]
+    energy: bool,
+    /// Stop with an error when the run takes longer than this wall-clock time (s).
+    #[arg(long)]
+    wall_clock_limit: Option<f64>,
+    /// Print solver statistics to standard error.
+    #[arg(long)]
+    stats: bool,
+}
+
+/// An error with the exit code it deserves.
+struct Failure {
+    code: u8,
+    err: anyhow::Error,
+}
+
+impl<E: Into<anyhow::Error>> From<E> for Failure {
+    fn from(e: E) -> Self {
+        Failure {
+            code: 1,
+            err: e.into(),
+        }
+    }
+}
+
+fn bad_input(e: impl Into<anyhow::Error>) -> Failure {
+    Failure {
+        code: 2,
+        err: e.into(),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("error: {:#}", f.err);
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+fn load(file: &Path) -> Result<Model, Failure> {
+    powerbond::model::load(file).map_err(bad_input)
+}
+
+fn compile_model(model: &Model, energy: bool) -> Result<System, Failure> {
+    compile(model, &CompileOptions { energy })
+        .map_err(|e| bad_input(anyhow::anyhow!("{}: {e}", model_place(model))))
+}
+
+fn model_place(model: &Model) -> String {
+    model
+        .elements
+        .first()
+        .map(|e| e.loc.file.clone())
+        .filter(|f| !f.is_empty())
+        .unwrap_or_else(|| model.name.clone())
+}
+
+fn run(cli: Cli) -> Result<(), Failure> {
+    match cli.command {
+        Command::Check { file } => {
+            let model = load(&file)?;
+            let sys = compile_model(&model, false)?;
+            let mut o = std::io::stdout().lock();
+            writeln!(o, "model {}: OK", model.name)?;
+            writeln!(
+                o,
+                "  {} elements, {} bonds, {} signal equations, {} parameters",
+                model.elements.len(),
+                model.bonds.len(),
+                model.signals.len(),
+                model.params.len()
+            )?;
+            writeln!(o, "  {} states: {}", sys.n_states(), sys.state_names().join(", "))?;
+            writeln!(o, "  outputs: {}", sys.output_names().join(", "))?;
+            if !sys.report.derivative.is_empty() {
+                writeln!(
+                    o,
+                    "  derivative causality (eliminated): {}",
+                    sys.report.derivative.join(", ")
+                )?;
+            }
+            for l in sys.report.loops.iter().filter(|l| !l.derivative) {
+                writeln!(
+                    o,
+                    "  algebraic loop solved exactly: {} (unknowns {})",
+                    l.elements.join(", "),
+                    l.unknowns.join(", ")
+                )?;
+            }
+        }
+        Command::Causality { file, steps } => {
+            let model = load(&file)?;
+            let sys = compile_model(&model, false)?;
+            let mut o = std::io::stdout().lock();
+            write!(o, "{}", causality_text(&sys, steps))?;
+        }
+        Command::Equations { file, latex } => {
+            let model = load(&file)?;
+            let sys = compile_model(&model, false)?;
+            let mut o = std::io::stdout().lock();
+            if latex {
+                write!(o, "{}", sys.equations_latex())?;
+            } else {
+                write!(o, "{}", sys.equations_text())?;
+            }
+        }
+        Command::Simulate(a) => simulate(a)?,
+    }
+    Ok(())
+}
+
+/// The causality report as text.
+fn causality_text(sys: &System, steps: bool) -> String {
+    let r = &sys.report;
+    let mut s = String::new();
+    let w1 = r.strokes.iter().map(|x| x.bond.len()).max().unwrap_or(4).max(4);
+    let w2 = r
+        .strokes
+        .iter()
+        .map(|x| x.from.len() + x.to.len() + 4)
+        .max()
+        .unwrap_or(4)
+        .max(4);
+    s.push_str(&format!(
+        "{:w1$}  {:w2$}  {}\n",
+        "bond", "power", "causal stroke at (effort set by)"
+    ));
+    for x in &r.strokes {
+        s.push_str(&format!(
+            "{:w1$}  {:w2$}  {} (effort from {})\n",
+            x.bond,
+            format!("{} -> {}", x.from, x.to),
+            x.stroke_at,
+            x.effort_by
+        ));
+    }
+    s.push('\n');
+    s.push_str(&format!("integral causality: {}\n", list(&r.integral)));
+    s.push_str(&format!("derivative causality: {}\n", list(&r.derivative)));
+    s.push_str(&format!("R with a free choice: {}\n", list(&r.arbitrary)));
+    let loops: Vec<String> = r
+        .loops
+        .iter()
+        .map(|l| {
+            format!(
+                "{} [{}; unknowns {}]",
+                l.elements.join(", "),
+                if l.derivative {
+                    "derivative causality, eliminated"
+                } else {
+                    "algebraic loop, solved exactly"
+                },
+                l.unknowns.join(", ")
+            )
+        })
+        .collect();
+    s.push_str(&format!("loops: {}\n", list(&loops)));
+    if steps {
+        s.push_str("\nprocedure:\n");
+        for st in &r.steps {
+            s.push_str(&format!("  {st}\n"));
+        }
+    }
+    s
+}
+
+fn list(v: &[String]) -> String {
+    if v.is_empty() {
+        "none".into()
+    } else {
+        v.join(", ")
+    }
+}
+
+fn parse_set(s: &str) -> Result<(String, f64), Failure> {
+    let (name, value) = s.split_once('=').ok_or_else(|| {
+        bad_input(anyhow::anyhow!(
+            "--set '{s}': expected NAME=VALUE, e.g. --set R=2.2 or --set \"P_S=210 bar\""
+        ))
+    })?;
+    let q = powerbond::units::parse_quantity(value.trim())
+        .map_err(|e| bad_input(anyhow::anyhow!("--set {}: {e}", name.trim())))?;
+    Ok((name.trim().to_string(), q.value))
+}
+
+fn simulate(a: SimArgs) -> Result<(), Failure> {
+    let model = load(&a.file)?;
+    let mut sys = compile_model(&model, a.energy)?;
+    for s in &a.set {
+        let (name, value) = parse_set(s)?;
+        sys.set_param(&name, value).map_err(bad_input)?;
+    }
+    let sim = &model.sim;
+    let method_name = a.solver.clone().unwrap_or_else(|| sim.solver.clone());
+    let method: Method = method_name
+        .parse()
+        .map_err(|e| bad_input(anyhow::anyhow!("--solver: {e}")))?;
+    let opts = SolverOptions {
+        method,
+        rtol: a.rtol.unwrap_or(sim.rtol),
+        atol: vec![a.atol.unwrap_or(sim.atol)],
+        t0: sim.t_start,
+        t_end: a.t_end.unwrap_or(sim.t_end),
+        dt_out: a.dt_out.unwrap_or(sim.dt_out),
+        wall_clock_limit: a.wall_clock_limit.map(std::time::Duration::from_secs_f64),
+        ..SolverOptions::default()
+    };
+    let x0 = sys.x0().to_vec();
+    let solution = solve(&sys, &x0, &opts);
+    // Write what was computed, even after a failure.
+    let mut text = String::new();
+    text.push_str("time");
+    for n in sys.output_names() {
+        text.push(',');
+        text.push_str(n);
+    }
+    text.push('\n');
+    let mut row = vec![0.0; sys.output_names().len()];
+    for (t, x) in solution.t.iter().zip(&solution.x) {
+        sys.outputs(*t, x, &mut row);
+        text.push_str(&format!("{t}"));
+        for v in &row {
+            text.push_str(&format!(",{v}"));
+        }
+        text.push('\n');
+    }
+    match &a.out {
+        Some(p) => std::fs::write(p, &text).with_context(|| format!("writing {}", p.display()))?,
+        None => std::io::stdout().lock().write_all(text.as_bytes())?,
+    }
+    if a.stats {
+        let s = &solution.stats;
+        eprintln!(
+            "steps {} (rejected {}), rhs evaluations {}, Jacobians {}, LU factorisations {}, events {}",
+            s.steps, s.rejected_steps, s.rhs_evals, s.jac_evals, s.lu_factorizations, s.events
+        );
+    }
+    if let Some(e) = solution.error {
+        let kept = solution.t.last().copied().unwrap_or(opts.t0);
+        return Err(Failure {
+            code: 3,
+            err: anyhow::anyhow!(
+                "simulation of {} failed: {e}; the output up to t = {kept} s was written",
+                a.file.display()
+            ),
+        });
+    }
+    Ok(())
 }

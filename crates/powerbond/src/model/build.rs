@@ -1248,7 +1248,7 @@ fn build_block(
     };
     let what = |key: &str| format!("signal '{}', field '{key}'", b.name);
     // Optional expression field with default.
-    let mut opt = |ctx: &mut Ctx, key: &str, default: f64| -> Result<E, ModelError> {
+    let opt = |ctx: &mut Ctx, key: &str, default: f64| -> Result<E, ModelError> {
         match get(key) {
             Some(v) => ctx.expr(&v, &[], None, &what(key)),
             None => Ok(ctx.model.pool.c(default)),
@@ -1289,7 +1289,7 @@ fn build_block(
     let name = b.name.clone();
     let mut states: Vec<(String, E, E)> = Vec::new(); // (name, initial, deriv) with deriv in terms of state syms
     // Helper to allocate state symbols.
-    let mut new_state = |ctx: &mut Ctx, suffix: &str| -> (SymId, E) {
+    let new_state = |ctx: &mut Ctx, suffix: &str| -> (SymId, E) {
         let s = ctx.model.add_symbol(
             format!("{name}.{suffix}"),
             SymbolKind::BlockState(ctx.model.block_states.len() + 1000),

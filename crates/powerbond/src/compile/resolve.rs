@@ -1,0 +1,472 @@
+//! Resolving symbols into expressions of states, time and parameters.
+
+use super::{elements_of_symbol, CompileError, DerivUnknown, StateDef};
+use crate::compile::system::LoopInfo;
+use crate::expr::{Pool, Var, E};
+use crate::graph::{Model, SymbolKind};
+
+/// Resolution state.
+pub(crate) struct Resolver<'a> {
+    model: &'a Model,
+    pool: &'a mut Pool,
+    defs: Vec<Option<E>>,
+    resolved: Vec<Option<E>>,
+    is_deriv: Vec<bool>,
+    loops: Vec<LoopInfo>,
+}
+
+/// The result of resolution.
+pub(crate) struct ResolvedModel {
+    /// Expression of every symbol.
+    pub sym: Vec<E>,
+    /// State derivatives.
+    pub derivs: Vec<E>,
+    /// Algebraic loops found and solved.
+    pub loops: Vec<LoopInfo>,
+}
+
+impl<'a> Resolver<'a> {
+    pub fn new(
+        model: &'a Model,
+        pool: &'a mut Pool,
+        defs: Vec<Option<E>>,
+        deriv: &[DerivUnknown],
+    ) -> Self {
+        let n = defs.len();
+        let mut is_deriv = vec![false; n];
+        for d in deriv {
+            is_deriv[d.sym as usize] = true;
+        }
+        Resolver {
+            model,
+            pool,
+            defs,
+            resolved: vec![None; n],
+            is_deriv,
+            loops: Vec::new(),
+        }
+    }
+
+    fn deps(&self, s: usize) -> Vec<usize> {
+        match self.defs[s] {
+            Some(d) if !self.is_deriv[s] => self
+                .pool
+                .vars_of(&[d])
+                .into_iter()
+                .filter_map(|v| match v {
+                    Var::Unknown(k) if !self.is_deriv[k as usize] => Some(k as usize),
+                    _ => None,
+                })
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// Substitute resolved symbols into an expression.
+    fn subst(&mut self, e: E) -> E {
+        let resolved = &self.resolved;
+        self.pool.subst(&[e], &mut |_, v| match v {
+            Var::Unknown(k) => resolved[k as usize],
+            _ => None,
+        })[0]
+    }
+
+    /// Resolve every symbol, solving algebraic loops.
+    pub fn run(&mut self) -> Result<(), CompileError> {
+        let n = self.defs.len();
+        for s in 0..n {
+            if self.is_deriv[s] {
+                let v = self.pool.var(Var::Unknown(s as u32));
+                self.resolved[s] = Some(v);
+            }
+        }
+        let adj: Vec<Vec<usize>> = (0..n).map(|s| self.deps(s)).collect();
+        for comp in tarjan(&adj) {
+            let cyclic = comp.len() > 1 || adj[comp[0]].contains(&comp[0]);
+            if !cyclic {
+                let s = comp[0];
+                if self.resolved[s].is_none() {
+                    let d = self.defs[s].ok_or_else(|| {
+                        CompileError::Internal(format!("no definition for {}", self.name(s)))
+                    })?;
+                    let r = self.subst(d);
+                    self.resolved[s] = Some(r);
+                }
+                continue;
+            }
+            self.solve_loop(&comp, &adj)?;
+        }
+        Ok(())
+    }
+
+    fn name(&self, s: usize) -> String {
+        self.model.symbols[s].name.clone()
+    }
+
+    fn solve_loop(&mut self, comp: &[usize], adj: &[Vec<usize>]) -> Result<(), CompileError> {
+        if comp
+            .iter()
+            .all(|&s| matches!(self.model.symbols[s].kind, SymbolKind::Signal(_)))
+        {
+            let mut blocks: Vec<String> = comp.iter().map(|&s| self.name(s)).collect();
+            blocks.sort();
+            if let Some(first) = blocks.first().cloned() {
+                blocks.push(first);
+            }
+            return Err(CompileError::SignalLoop { blocks });
+        }
+        let in_comp: std::collections::HashSet<usize> = comp.iter().copied().collect();
+        let (tears, order) = tear(comp, adj, &in_comp);
+        // Resolve the non-tear members with the tears as unknowns.
+        for &s in &order {
+            let d = self.defs[s]
+                .ok_or_else(|| CompileError::Internal(format!("no definition for {}", self.name(s))))?;
+            let r = self.subst(d);
+            self.resolved[s] = Some(r);
+        }
+        // Residuals z - def(z) = 0, with the tears still unknown.
+        let mut residuals = Vec::new();
+        for &z in &tears {
+            let d = self.defs[z]
+                .ok_or_else(|| CompileError::Internal(format!("no definition for {}", self.name(z))))?;
+            let rd = self.subst(d);
+            let zv = self.pool.var(Var::Unknown(z as u32));
+            residuals.push(self.pool.sub(zv, rd));
+        }
+        let unknowns: Vec<u32> = tears.iter().map(|&z| z as u32).collect();
+        let mut elements: Vec<String> = comp
+            .iter()
+            .flat_map(|&s| elements_of_symbol(self.model, s as u32))
+            .filter(|n| {
+                self.model
+                    .element_index(n)
+                    .is_none_or(|i| !self.model.elements[i].kind.is_junction())
+            })
+            .collect();
+        elements.sort();
+        elements.dedup();
+        let names: Vec<String> = tears.iter().map(|&z| self.name(z)).collect();
+        let sol = solve_linear(self.pool, &residuals, &unknowns, self.model).map_err(|e| match e {
+            LinErr::Nonlinear => CompileError::NonlinearLoop {
+                unknowns: names.clone(),
+                elements: elements.clone(),
+            },
+            LinErr::Singular => CompileError::SingularLoop {
+                unknowns: names.clone(),
+                elements: elements.clone(),
+            },
+        })?;
+        // Substitute the solution into the tears and every member.
+        let roots: Vec<E> = comp
+            .iter()
+            .map(|&s| {
+                if tears.contains(&s) {
+                    let k = tears.iter().position(|&z| z == s).unwrap_or(0);
+                    sol[k]
+                } else {
+                    self.resolved[s].unwrap_or(sol[0])
+                }
+            })
+            .collect();
+        let subbed = self.pool.subst(&roots, &mut |_, v| match v {
+            Var::Unknown(k) => unknowns.iter().position(|&u| u == k).map(|i| sol[i]),
+            _ => None,
+        });
+        for (i, &s) in comp.iter().enumerate() {
+            self.resolved[s] = Some(subbed[i]);
+        }
+        self.loops.push(LoopInfo {
+            unknowns: names,
+            elements,
+            derivative: false,
+        });
+        Ok(())
+    }
+
+    /// Eliminate derivative-causality unknowns and return the resolved model.
+    pub fn finish(
+        mut self,
+        states: &[StateDef],
+        deriv: &[DerivUnknown],
+    ) -> Result<ResolvedModel, CompileError> {
+        let mut derivs: Vec<E> = states.iter().map(|s| s.deriv).collect();
+        for d in derivs.iter_mut() {
+            *d = self.subst(*d);
+        }
+        let mut sym: Vec<E> = Vec::with_capacity(self.resolved.len());
+        for (k, r) in self.resolved.iter().enumerate() {
+            sym.push(r.ok_or_else(|| {
+                CompileError::Internal(format!("symbol {} unresolved", self.model.symbols[k].name))
+            })?);
+        }
+        if !deriv.is_empty() {
+            let unknowns: Vec<u32> = deriv.iter().map(|d| d.sym).collect();
+            let is_u = |v: Var| matches!(v, Var::Unknown(k) if unknowns.contains(&k));
+            let mut residuals = Vec::new();
+            for d in deriv {
+                let g = self.subst(d.input);
+                let el = &self.model.elements[d.element];
+                if self.pool.depends_on(g, is_u) {
+                    return Err(CompileError::DerivativeNonlinear {
+                        element: el.name.clone(),
+                        hint: "what it receives depends on another element in derivative causality".into(),
+                    });
+                }
+                // dg/dt = sum_j dg/dx_j F_j + dg/dt|explicit
+                let mut dg = self.pool.diff(g, Var::Time);
+                for j in self.pool.state_deps(g) {
+                    let p = self.pool.diff(g, Var::State(j));
+                    let t = self.pool.mul(p, derivs[j as usize]);
+                    dg = self.pool.add(dg, t);
+                }
+                let c = self.pool.c(d.out_sign);
+                let cp = self.pool.mul(c, d.param);
+                let rhs = self.pool.mul(cp, dg);
+                let u = self.pool.var(Var::Unknown(d.sym));
+                residuals.push(self.pool.sub(u, rhs));
+            }
+            let names: Vec<String> = deriv
+                .iter()
+                .map(|d| self.model.elements[d.element].name.clone())
+                .collect();
+            let sol = solve_linear(self.pool, &residuals, &unknowns, self.model).map_err(|e| {
+                match e {
+                    LinErr::Nonlinear => CompileError::DerivativeNonlinear {
+                        element: names.join(", "),
+                        hint: "the equations of the elements in derivative causality are not linear in their outputs".into(),
+                    },
+                    LinErr::Singular => CompileError::SingularLoop {
+                        unknowns: names.clone(),
+                        elements: names.clone(),
+                    },
+                }
+            })?;
+            let mut roots = derivs.clone();
+            roots.extend_from_slice(&sym);
+            let out = self.pool.subst(&roots, &mut |_, v| match v {
+                Var::Unknown(k) => unknowns.iter().position(|&u| u == k).map(|i| sol[i]),
+                _ => None,
+            });
+            let n = derivs.len();
+            derivs.copy_from_slice(&out[..n]);
+            sym.copy_from_slice(&out[n..]);
+            self.loops.push(LoopInfo {
+                unknowns: deriv
+                    .iter()
+                    .map(|d| self.model.symbols[d.sym as usize].name.clone())
+                    .collect(),
+                elements: names,
+                derivative: true,
+            });
+        }
+        Ok(ResolvedModel {
+            sym,
+            derivs,
+            loops: self.loops,
+        })
+    }
+}
+
+enum LinErr {
+    Nonlinear,
+    Singular,
+}
+
+/// Solve residuals r(z) = 0 that are linear in the unknowns z, symbolically (Gaussian
+/// elimination; pivots chosen by magnitude at a sample point of the parameters).
+fn solve_linear(
+    pool: &mut Pool,
+    residuals: &[E],
+    unknowns: &[u32],
+    model: &Model,
+) -> Result<Vec<E>, LinErr> {
+    let m = unknowns.len();
+    let is_u = |v: Var| matches!(v, Var::Unknown(k) if unknowns.contains(&k));
+    let mut a = vec![vec![pool.c(0.0); m]; m];
+    let mut b = vec![pool.c(0.0); m];
+    for i in 0..m {
+        for j in 0..m {
+            let d = pool.diff(residuals[i], Var::Unknown(unknowns[j]));
+            if pool.depends_on(d, is_u) {
+                return Err(LinErr::Nonlinear);
+            }
+            a[i][j] = d;
+        }
+        // b = -r(0)
+        let r0 = pool.subst(&[residuals[i]], &mut |p, v| is_u(v).then(|| p.c(0.0)))[0];
+        b[i] = pool.neg(r0);
+    }
+    // Numeric sample for pivoting: parameters at their values, other variables at 1.1.
+    let params: Vec<f64> = model.params.iter().map(|p| p.value).collect();
+    let sample = |pool: &Pool, e: E| -> f64 {
+        pool.eval(e, &|v| match v {
+            Var::Param(i) => params.get(i as usize).copied().unwrap_or(1.0),
+            _ => 1.1,
+        })
+    };
+    let mut an: Vec<Vec<f64>> = a
+        .iter()
+        .map(|row| row.iter().map(|&e| sample(pool, e)).collect())
+        .collect();
+    let mut perm: Vec<usize> = (0..m).collect();
+    for k in 0..m {
+        // pivot
+        let mut best = k;
+        let mut bv = -1.0;
+        for i in k..m {
+            let v = an[i][k].abs();
+            let structural = !pool.is_const(a[i][k], 0.0);
+            if structural && v.is_finite() && v > bv {
+                bv = v;
+                best = i;
+            }
+        }
+        if pool.is_const(a[best][k], 0.0) || bv == 0.0 && pool.as_const(a[best][k]).is_some() {
+            return Err(LinErr::Singular);
+        }
+        a.swap(k, best);
+        an.swap(k, best);
+        b.swap(k, best);
+        perm.swap(k, best);
+        for i in k + 1..m {
+            if pool.is_const(a[i][k], 0.0) {
+                continue;
+            }
+            let f = pool.div(a[i][k], a[k][k]);
+            let fnum = an[i][k] / an[k][k];
+            for j in k..m {
+                let t = pool.mul(f, a[k][j]);
+                a[i][j] = pool.sub(a[i][j], t);
+                an[i][j] -= fnum * an[k][j];
+            }
+            a[i][k] = pool.c(0.0);
+            let t = pool.mul(f, b[k]);
+            b[i] = pool.sub(b[i], t);
+        }
+    }
+    let mut z = vec![pool.c(0.0); m];
+    for k in (0..m).rev() {
+        let mut acc = b[k];
+        for j in k + 1..m {
+            let t = pool.mul(a[k][j], z[j]);
+            acc = pool.sub(acc, t);
+        }
+        z[k] = pool.div(acc, a[k][k]);
+    }
+    Ok(z)
+}
+
+/// Strongly connected components (iterative Tarjan), dependencies first.
+fn tarjan(adj: &[Vec<usize>]) -> Vec<Vec<usize>> {
+    let n = adj.len();
+    let mut index = vec![usize::MAX; n];
+    let mut low = vec![0usize; n];
+    let mut on_stack = vec![false; n];
+    let mut stack = Vec::new();
+    let mut out = Vec::new();
+    let mut counter = 0;
+    for root in 0..n {
+        if index[root] != usize::MAX {
+            continue;
+        }
+        let mut call: Vec<(usize, usize)> = vec![(root, 0)];
+        index[root] = counter;
+        low[root] = counter;
+        counter += 1;
+        stack.push(root);
+        on_stack[root] = true;
+        while let Some(&mut (v, ref mut i)) = call.last_mut() {
+            if *i < adj[v].len() {
+                let w = adj[v][*i];
+                *i += 1;
+                if index[w] == usize::MAX {
+                    index[w] = counter;
+                    low[w] = counter;
+                    counter += 1;
+                    stack.push(w);
+                    on_stack[w] = true;
+                    call.push((w, 0));
+                } else if on_stack[w] {
+                    low[v] = low[v].min(index[w]);
+                }
+            } else {
+                call.pop();
+                if let Some(&(u, _)) = call.last() {
+                    low[u] = low[u].min(low[v]);
+                }
+                if low[v] == index[v] {
+                    let mut comp = Vec::new();
+                    while let Some(w) = stack.pop() {
+                        on_stack[w] = false;
+                        comp.push(w);
+                        if w == v {
+                            break;
+                        }
+                    }
+                    out.push(comp);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Choose tear symbols of a cyclic component (targets of DFS back edges, which meet
+/// every cycle) and an order of the other members with dependencies first.
+fn tear(
+    comp: &[usize],
+    adj: &[Vec<usize>],
+    in_comp: &std::collections::HashSet<usize>,
+) -> (Vec<usize>, Vec<usize>) {
+    use std::collections::HashMap;
+    let mut color: HashMap<usize, u8> = comp.iter().map(|&s| (s, 0u8)).collect();
+    let mut tears: Vec<usize> = Vec::new();
+    let mut order = Vec::new();
+    // Prefer starting from bond variables of non-junction elements: deterministic order.
+    let mut starts: Vec<usize> = comp.to_vec();
+    starts.sort_unstable();
+    for &root in &starts {
+        if color[&root] != 0 {
+            continue;
+        }
+        let mut call: Vec<(usize, usize)> = vec![(root, 0)];
+        color.insert(root, 1);
+        while let Some(&mut (v, ref mut i)) = call.last_mut() {
+            let next = adj[v][*i..]
+                .iter()
+                .position(|w| in_comp.contains(w))
+                .map(|p| *i + p);
+            match next {
+                Some(p) => {
+                    *i = p + 1;
+                    let w = adj[v][p];
+                    match color[&w] {
+                        0 => {
+                            if !tears.contains(&w) {
+                                color.insert(w, 1);
+                                call.push((w, 0));
+                            }
+                        }
+                        1 => {
+                            if !tears.contains(&w) {
+                                tears.push(w);
+                            }
+                        }
+                        _ => {}
+                    }
+                }
+                None => {
+                    call.pop();
+                    color.insert(v, 2);
+                    if !tears.contains(&v) {
+                        order.push(v);
+                    }
+                }
+            }
+        }
+    }
+    // `order` is a post-order: dependencies first, but a node visited before it became
+    // a tear may be listed; filter.
+    order.retain(|s| !tears.contains(s));
+    (tears, order)
+}

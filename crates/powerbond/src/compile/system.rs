@@ -1,0 +1,633 @@
+//! The compiled system: states, right-hand side, Jacobian, outputs, events, energy.
+
+use super::resolve::ResolvedModel;
+use super::{CompileError, CompileOptions, DerivUnknown, StateDef};
+use crate::causality::{CausalityResult, EffortSetter, StorageCausality};
+use crate::expr::print::{to_latex, to_text};
+use crate::expr::tape::Tape;
+use crate::expr::{Pool, Var, E};
+use crate::graph::{ElementKind, Model, RLaw, StorageLaw};
+use std::cell::RefCell;
+
+/// An algebraic loop (or a set of derivative-causality unknowns) found and solved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopInfo {
+    /// The unknown symbols that were solved for.
+    pub unknowns: Vec<String>,
+    /// Elements on the loop.
+    pub elements: Vec<String>,
+    /// True for the equations of storage elements in derivative causality.
+    pub derivative: bool,
+}
+
+/// The causal stroke of one bond.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StrokeInfo {
+    /// Bond name.
+    pub bond: String,
+    /// Power source end.
+    pub from: String,
+    /// Power target end.
+    pub to: String,
+    /// Element at the stroke end (the one that receives the effort).
+    pub stroke_at: String,
+    /// Element that sets the effort.
+    pub effort_by: String,
+}
+
+/// What causality assignment and compilation decided.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CausalReport {
+    /// Per bond.
+    pub strokes: Vec<StrokeInfo>,
+    /// Storage elements in integral causality.
+    pub integral: Vec<String>,
+    /// Storage elements in derivative causality (eliminated).
+    pub derivative: Vec<String>,
+    /// R elements whose causality was a free choice.
+    pub arbitrary: Vec<String>,
+    /// Algebraic loops solved.
+    pub loops: Vec<LoopInfo>,
+    /// The assignment log.
+    pub steps: Vec<String>,
+}
+
+/// Indices of the energy columns among the outputs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnergyColumns {
+    /// Column of the stored energy (J).
+    pub stored: usize,
+    /// Column of the power delivered by the sources (W).
+    pub p_in: usize,
+    /// Column of the power dissipated in R elements (W).
+    pub p_diss: usize,
+    /// Column of the energy delivered by the sources since the start (J).
+    pub e_in: usize,
+    /// Column of the energy dissipated since the start (J).
+    pub e_diss: usize,
+    /// Column of the balance residual E_stored - E_stored(0) - E_in + E_diss (J).
+    pub residual: usize,
+}
+
+struct Tapes {
+    rhs: Tape,
+    jac: Tape,
+    out: Tape,
+    roots: Tape,
+}
+
+/// A compiled model, ready to simulate.
+pub struct System {
+    /// Model name.
+    pub name: String,
+    pool: Pool,
+    state_names: Vec<String>,
+    initial: Vec<E>,
+    x0: Vec<f64>,
+    params: Vec<f64>,
+    param_names: Vec<String>,
+    derived: Vec<Option<E>>,
+    rhs: Vec<E>,
+    jac_pattern: Vec<(usize, usize)>,
+    jac: Vec<E>,
+    output_names: Vec<String>,
+    outputs: Vec<E>,
+    roots: Vec<E>,
+    time_event_exprs: Vec<E>,
+    /// Energy columns, when compiled with energy.
+    pub energy: Option<EnergyColumns>,
+    stored_energy: E,
+    /// What causality decided.
+    pub report: CausalReport,
+    tapes: RefCell<Tapes>,
+    /// The defining expressions of the named symbols (for `equations`).
+    pub(crate) symbol_exprs: Vec<(String, E)>,
+}
+
+impl std::fmt::Debug for System {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("System")
+            .field("name", &self.name)
+            .field("states", &self.state_names)
+            .field("outputs", &self.output_names)
+            .finish()
+    }
+}
+
+/// Gauss-Legendre nodes and weights on [0, 1] (8 points).
+const GL8: [(f64, f64); 8] = [
+    (0.019855071751231856, 0.05061426814518813),
+    (0.10166676129318664, 0.11119051722668724),
+    (0.2372337950418355, 0.15685332293894363),
+    (0.4082826787521751, 0.18134189168918100),
+    (0.5917173212478249, 0.18134189168918100),
+    (0.7627662049581645, 0.15685332293894363),
+    (0.8983332387068134, 0.11119051722668724),
+    (0.9801449282487681, 0.05061426814518813),
+];
+
+/// integral_0^x law(s) ds where `law` is an expression of the variable `v` (which takes
+/// the value s), by 8-point Gauss-Legendre.
+fn integral(pool: &mut Pool, law: E, v: Var, x: E) -> E {
+    let mut acc = pool.c(0.0);
+    for (node, w) in GL8 {
+        let c = pool.c(node);
+        let s = pool.mul(c, x);
+        let val = pool.replace(law, v, s);
+        let wc = pool.c(w);
+        let t = pool.mul(wc, val);
+        acc = pool.add(acc, t);
+    }
+    pool.mul(acc, x)
+}
+
+pub(crate) fn build(
+    model: &Model,
+    mut pool: Pool,
+    caus: &CausalityResult,
+    mut states: Vec<StateDef>,
+    resolved: ResolvedModel,
+    deriv: &[DerivUnknown],
+    opts: &CompileOptions,
+) -> Result<System, CompileError> {
+    let ResolvedModel {
+        sym,
+        mut derivs,
+        loops,
+    } = resolved;
+    let subst_syms = |pool: &mut Pool, e: E| -> E {
+        pool.subst(&[e], &mut |_, v| match v {
+            Var::Unknown(k) => sym.get(k as usize).copied(),
+            _ => None,
+        })[0]
+    };
+
+    // ---- energy
+    let mut stored_terms = Vec::new();
+    let mut p_in_terms = Vec::new();
+    let mut p_diss_terms = Vec::new();
+    for (el, e) in model.elements.iter().enumerate() {
+        let bl = model.bonds_of(el);
+        let Some(&(b, _)) = bl.first() else { continue };
+        let bond = &model.bonds[b];
+        let s = model.sign_into(b, el);
+        let eb = sym[bond.e as usize];
+        let fb = sym[bond.f as usize];
+        let pin = pool.mul(eb, fb);
+        let sc = pool.c(s);
+        let p_into = pool.mul(sc, pin);
+        match &e.kind {
+            ElementKind::Se(_) | ElementKind::Sf(_) => p_in_terms.push(pool.neg(p_into)),
+            ElementKind::R(_) => p_diss_terms.push(p_into),
+            ElementKind::C(law) | ElementKind::I(law) => {
+                let Some(st) = e.stored else { continue };
+                let in_deriv = deriv.iter().any(|d| d.element == el);
+                let x = sym[st as usize];
+                let half = pool.c(0.5);
+                let energy = match law {
+                    StorageLaw::Linear(p) => {
+                        // q^2 / (2 C) (also right in derivative causality: q = C e)
+                        let x2 = pool.mul(x, x);
+                        let t = pool.div(x2, *p);
+                        pool.mul(half, t)
+                    }
+                    StorageLaw::Nonlinear(l) if !in_deriv => {
+                        // integral_0^q law(s) ds, law in terms of the stored symbol
+                        let l = pool.subst(&[*l], &mut |_, v| match v {
+                            Var::Unknown(k) if k == st => None,
+                            Var::Unknown(k) => sym.get(k as usize).copied(),
+                            _ => None,
+                        })[0];
+                        integral(&mut pool, l, Var::Unknown(st), x)
+                    }
+                    StorageLaw::CoenergyState(cap) => {
+                        // integral_0^e s C(s) ds (state-function part)
+                        let s_var = pool.var(Var::Unknown(st));
+                        let cap = pool.subst(&[*cap], &mut |_, v| match v {
+                            Var::Unknown(k) if k == st => None,
+                            Var::Unknown(k) => sym.get(k as usize).copied(),
+                            _ => None,
+                        })[0];
+                        let integrand = pool.mul(s_var, cap);
+                        integral(&mut pool, integrand, Var::Unknown(st), x)
+                    }
+                    StorageLaw::Nonlinear(_) => pool.c(0.0),
+                };
+                stored_terms.push(energy);
+            }
+            _ => {}
+        }
+    }
+    let stored_energy = pool.sum(&stored_terms);
+    let p_in = pool.sum(&p_in_terms);
+    let p_diss = pool.sum(&p_diss_terms);
+
+    // ---- outputs
+    let mut output_names = Vec::new();
+    let mut outputs = Vec::new();
+    if model.outputs.is_empty() {
+        for (i, s) in states.iter().enumerate() {
+            output_names.push(s.name.clone());
+            outputs.push(pool.var(Var::State(i as u32)));
+        }
+    } else {
+        for o in &model.outputs {
+            output_names.push(o.name.clone());
+            outputs.push(subst_syms(&mut pool, o.expr));
+        }
+    }
+    let mut energy = None;
+    if opts.energy {
+        let n = states.len() as u32;
+        for (k, (name, d)) in [("E_in", p_in), ("E_diss", p_diss)].into_iter().enumerate() {
+            pool.set_name(Var::State(n + k as u32), name);
+            let zero = pool.c(0.0);
+            states.push(StateDef {
+                name: name.into(),
+                initial: zero,
+                deriv: d,
+                element: None,
+            });
+            derivs.push(d);
+        }
+        let base = outputs.len();
+        let e_in = pool.var(Var::State(n));
+        let e_diss = pool.var(Var::State(n + 1));
+        // residual = E_stored - E_stored(0) - E_in + E_diss; E_stored(0) is a parameter-
+        // and initial-state constant computed per run, stored as an extra output offset.
+        let a = pool.sub(stored_energy, e_in);
+        let resid = pool.add(a, e_diss);
+        for (name, e) in [
+            ("E_stored", stored_energy),
+            ("P_in", p_in),
+            ("P_diss", p_diss),
+            ("E_in", e_in),
+            ("E_diss", e_diss),
+            ("E_residual", resid),
+        ] {
+            output_names.push(name.into());
+            outputs.push(e);
+        }
+        energy = Some(EnergyColumns {
+            stored: base,
+            p_in: base + 1,
+            p_diss: base + 2,
+            e_in: base + 3,
+            e_diss: base + 4,
+            residual: base + 5,
+        });
+    }
+
+    // ---- check: every right-hand side only uses states, time, parameters
+    for (i, d) in derivs.iter().enumerate() {
+        if pool.depends_on(*d, |v| matches!(v, Var::Unknown(_))) {
+            return Err(CompileError::Internal(format!(
+                "derivative of {} still refers to an unresolved quantity",
+                states[i].name
+            )));
+        }
+    }
+
+    // ---- Jacobian (exact, sparse): row by row over each row's dependencies
+    let n = states.len();
+    let mut entries: Vec<(usize, usize, E)> = Vec::new();
+    for (i, &f) in derivs.iter().enumerate() {
+        for j in pool.state_deps(f) {
+            let d = pool.diff(f, Var::State(j));
+            if !pool.is_const(d, 0.0) {
+                entries.push((i, j as usize, d));
+            }
+        }
+    }
+    entries.sort_by_key(|&(i, j, _)| (j, i));
+    let jac_pattern: Vec<(usize, usize)> = entries.iter().map(|&(i, j, _)| (i, j)).collect();
+    let jac: Vec<E> = entries.iter().map(|&(_, _, e)| e).collect();
+
+    // ---- events: switching functions of the right-hand side
+    let mut roots = Vec::new();
+    let mut time_event_exprs = Vec::new();
+    for s in pool.switching_functions(&derivs) {
+        let only_time = !pool.depends_on(s, |v| matches!(v, Var::State(_) | Var::Input(_)));
+        if only_time {
+            let ds = pool.diff(s, Var::Time);
+            if !pool.depends_on(ds, |v| matches!(v, Var::Time)) && !pool.is_const(ds, 0.0) {
+                // affine in t: t* = t - s/s'
+                let t = pool.time();
+                let q = pool.div(s, ds);
+                let te = pool.sub(t, q);
+                let zero = pool.c(0.0);
+                let te = pool.replace(te, Var::Time, zero);
+                time_event_exprs.push(te);
+                continue;
+            }
+            if pool.is_const(ds, 0.0) {
+                continue; // parameter-only: never changes sign during a run
+            }
+        }
+        roots.push(s);
+    }
+
+    let rhs_tape = Tape::new(&pool, &derivs).map_err(|e| CompileError::Internal(e.to_string()))?;
+    let jac_tape = Tape::new(&pool, &jac).map_err(|e| CompileError::Internal(e.to_string()))?;
+    let mut out_all = outputs.clone();
+    out_all.extend_from_slice(&time_event_exprs);
+    out_all.push(stored_energy);
+    let out_tape = Tape::new(&pool, &out_all).map_err(|e| CompileError::Internal(e.to_string()))?;
+    let root_tape = Tape::new(&pool, &roots).map_err(|e| CompileError::Internal(e.to_string()))?;
+
+    // ---- report
+    let mut report = CausalReport {
+        steps: caus.steps.clone(),
+        loops,
+        ..Default::default()
+    };
+    for (k, b) in model.bonds.iter().enumerate() {
+        let (setter, receiver) = match caus.effort_setter[k] {
+            EffortSetter::From => (b.from, b.to),
+            EffortSetter::To => (b.to, b.from),
+        };
+        report.strokes.push(super::StrokeInfo {
+            bond: b.name.clone(),
+            from: model.elements[b.from].name.clone(),
+            to: model.elements[b.to].name.clone(),
+            stroke_at: model.elements[receiver].name.clone(),
+            effort_by: model.elements[setter].name.clone(),
+        });
+    }
+    for (i, s) in caus.storage.iter().enumerate() {
+        match s {
+            Some(StorageCausality::Integral) => report.integral.push(model.elements[i].name.clone()),
+            Some(StorageCausality::Derivative) => {
+                report.derivative.push(model.elements[i].name.clone())
+            }
+            None => {}
+        }
+    }
+    for &i in &caus.arbitrary {
+        report.arbitrary.push(model.elements[i].name.clone());
+    }
+    let _ = RLaw::Linear;
+
+    // named symbols for the equations listing: bond variables of non-junction elements
+    let mut symbol_exprs = Vec::new();
+    for (k, s) in model.symbols.iter().enumerate() {
+        symbol_exprs.push((s.name.clone(), sym[k]));
+    }
+
+    let params: Vec<f64> = model.params.iter().map(|p| p.value).collect();
+    let mut sys = System {
+        name: model.name.clone(),
+        state_names: states.iter().map(|s| s.name.clone()).collect(),
+        initial: states.iter().map(|s| s.initial).collect(),
+        x0: vec![0.0; n],
+        param_names: model.params.iter().map(|p| p.name.clone()).collect(),
+        derived: model.params.iter().map(|p| p.derived).collect(),
+        params,
+        rhs: derivs,
+        jac_pattern,
+        jac,
+        output_names,
+        outputs,
+        roots,
+        time_event_exprs,
+        energy,
+        stored_energy,
+        report,
+        tapes: RefCell::new(Tapes {
+            rhs: rhs_tape,
+            jac: jac_tape,
+            out: out_tape,
+            roots: root_tape,
+        }),
+        symbol_exprs,
+        pool,
+    };
+    sys.apply_params();
+    Ok(sys)
+}
+
+/// A parameter name that is not in the model.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown parameter '{name}' (the model's parameters are: {known})")]
+pub struct UnknownParam {
+    /// The name given.
+    pub name: String,
+    /// The parameters the model has.
+    pub known: String,
+}
+
+impl System {
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.state_names.len()
+    }
+
+    /// State names.
+    pub fn state_names(&self) -> &[String] {
+        &self.state_names
+    }
+
+    /// Initial state for the current parameters.
+    pub fn x0(&self) -> &[f64] {
+        &self.x0
+    }
+
+    /// Output column names.
+    pub fn output_names(&self) -> &[String] {
+        &self.output_names
+    }
+
+    /// Parameter names.
+    pub fn param_names(&self) -> &[String] {
+        &self.param_names
+    }
+
+    /// Current parameter values (SI).
+    pub fn param_values(&self) -> &[f64] {
+        &self.params
+    }
+
+    /// Change a parameter (SI value); derived parameters and the initial state follow.
+    pub fn set_param(&mut self, name: &str, value: f64) -> Result<(), UnknownParam> {
+        let i = self
+            .param_names
+            .iter()
+            .position(|p| p == name)
+            .ok_or_else(|| UnknownParam {
+                name: name.to_string(),
+                known: self.param_names.join(", "),
+            })?;
+        self.params[i] = value;
+        self.derived[i] = None; // an explicit value overrides a formula
+        self.apply_params();
+        Ok(())
+    }
+
+    fn apply_params(&mut self) {
+        // Derived parameters, in as many passes as needed (the reader rejected cycles).
+        for _ in 0..self.params.len().max(1) {
+            let mut changed = false;
+            for i in 0..self.params.len() {
+                if let Some(e) = self.derived[i] {
+                    let p = &self.params;
+                    let v = self.pool.eval(e, &|v| match v {
+                        Var::Param(j) => p[j as usize],
+                        _ => f64::NAN,
+                    });
+                    if v.to_bits() != self.params[i].to_bits() {
+                        self.params[i] = v;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let p = &self.params;
+        self.x0 = self
+            .initial
+            .iter()
+            .map(|&e| {
+                self.pool.eval(e, &|v| match v {
+                    Var::Param(j) => p[j as usize],
+                    _ => 0.0,
+                })
+            })
+            .collect();
+        let t = self.tapes.get_mut();
+        t.rhs.set_params(&self.params);
+        t.jac.set_params(&self.params);
+        t.out.set_params(&self.params);
+        t.roots.set_params(&self.params);
+    }
+
+    /// Right-hand side dx/dt at (t, x).
+    pub fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        self.tapes.borrow_mut().rhs.eval(t, x, &[], dx);
+    }
+
+    /// Structural non-zeros of the Jacobian, sorted by column then row.
+    pub fn jacobian_pattern(&self) -> &[(usize, usize)] {
+        &self.jac_pattern
+    }
+
+    /// Jacobian values at the pattern's entries.
+    pub fn jacobian(&self, t: f64, x: &[f64], values: &mut [f64]) {
+        self.tapes.borrow_mut().jac.eval(t, x, &[], values);
+    }
+
+    /// Number of switching functions (state events).
+    pub fn n_roots(&self) -> usize {
+        self.roots.len()
+    }
+
+    /// Switching functions at (t, x).
+    pub fn roots(&self, t: f64, x: &[f64], g: &mut [f64]) {
+        self.tapes.borrow_mut().roots.eval(t, x, &[], g);
+    }
+
+    /// Outputs at (t, x) into `out` (length `output_names().len()`).
+    pub fn outputs(&self, t: f64, x: &[f64], out: &mut [f64]) {
+        let mut tapes = self.tapes.borrow_mut();
+        let n = tapes.out.n_outputs();
+        let mut buf = vec![0.0; n];
+        tapes.out.eval(t, x, &[], &mut buf);
+        let k = self.outputs.len();
+        out[..k].copy_from_slice(&buf[..k]);
+        if let Some(ec) = &self.energy {
+            // The residual column holds E_stored - E_in + E_diss; subtract E_stored(0).
+            drop(tapes);
+            let e0 = self.stored_energy_at(0.0, &self.x0_with_quadrature());
+            out[ec.residual] -= e0;
+        }
+    }
+
+    fn x0_with_quadrature(&self) -> Vec<f64> {
+        self.x0.clone()
+    }
+
+    /// Stored energy (J) at (t, x).
+    pub fn stored_energy_at(&self, t: f64, x: &[f64]) -> f64 {
+        let mut tapes = self.tapes.borrow_mut();
+        let n = tapes.out.n_outputs();
+        let mut buf = vec![0.0; n];
+        tapes.out.eval(t, x, &[], &mut buf);
+        buf[n - 1]
+    }
+
+    /// Instants in (t0, t_end] where a source switches.
+    pub fn time_events(&self, t0: f64, t_end: f64) -> Vec<f64> {
+        let p = &self.params;
+        let mut v: Vec<f64> = self
+            .time_event_exprs
+            .iter()
+            .map(|&e| {
+                self.pool.eval(e, &|w| match w {
+                    Var::Param(j) => p[j as usize],
+                    _ => 0.0,
+                })
+            })
+            .filter(|&t| t.is_finite() && t > t0 && t <= t_end)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    }
+
+    /// The state equations as text, one per line (`d(x)/dt = ...`), then the outputs.
+    pub fn equations_text(&self) -> String {
+        let mut s = String::new();
+        for (i, f) in self.rhs.iter().enumerate() {
+            s.push_str(&format!(
+                "d({})/dt = {}\n",
+                self.state_names[i],
+                to_text(&self.pool, *f)
+            ));
+        }
+        if !self.outputs.is_empty() {
+            s.push('\n');
+            for (name, e) in self.output_names.iter().zip(&self.outputs) {
+                s.push_str(&format!("{name} = {}\n", to_text(&self.pool, *e)));
+            }
+        }
+        s
+    }
+
+    /// The state equations as a LaTeX `align` environment.
+    pub fn equations_latex(&self) -> String {
+        let mut s = String::from("\\begin{align}\n");
+        let n = self.rhs.len();
+        for (i, f) in self.rhs.iter().enumerate() {
+            let name = latex_name(&self.state_names[i]);
+            s.push_str(&format!(
+                "  \\frac{{d{}}}{{dt}} &= {}{}\n",
+                name,
+                to_latex(&self.pool, *f),
+                if i + 1 < n { " \\\\" } else { "" }
+            ));
+        }
+        s.push_str("\\end{align}\n");
+        s
+    }
+
+    /// The expression pool (for analysis and printing).
+    pub fn pool(&self) -> &Pool {
+        &self.pool
+    }
+
+    /// The right-hand-side expressions.
+    pub fn rhs_exprs(&self) -> &[E] {
+        &self.rhs
+    }
+
+    /// The output expressions.
+    pub fn output_exprs(&self) -> &[E] {
+        &self.outputs
+    }
+}
+
+fn latex_name(s: &str) -> String {
+    let esc = s.replace('_', "\\_");
+    format!("\\mathrm{{{esc}}}")
+}
