@@ -1,7 +1,38 @@
 //! Parser of expression strings (constitutive laws, modulations) into the IR.
-//! (Being written; this stub keeps the API.)
+//!
+//! Grammar, from the loosest to the tightest binding:
+//!
+//! ```text
+//! expr    := term (('+' | '-') term)*
+//! term    := unary (('*' | '/') unary)*
+//! unary   := ('-' | '+')* power              -- so -x^2 = -(x^2)
+//! power   := primary ('^' unary)?            -- right-associative: 2^3^2 = 2^9
+//! primary := number ('[' unit ']')?          -- 70[bar] = 7e6 (SI)
+//!          | name                            -- C1.q, spool.x_v, pi
+//!          | function '(' args ')'
+//!          | '(' expr ')'
+//! cond    := expr ('>' | '>=' | '<' | '<=') expr   -- only as the first argument of if
+//! ```
+//!
+//! Numbers use the `f64` syntax with an optional exponent (`1e-3`, `.5`, `2.`) and must be
+//! finite. Names are letters, digits and `_`, with `.` between parts, not starting with a
+//! digit; they are looked up with the caller's `resolve`. `pi` is π unless `resolve`
+//! knows the name. Functions: `sin cos tan exp ln log (= ln) log10 sqrt abs sign tanh atan
+//! asin acos sinh cosh step` (Heaviside), `max(a, b, ...)` and `min(a, b, ...)` (folded
+//! from the left), `atan2(y, x)`, `sroot(x, d)`, `clamp(x, lo, hi)`, `pow(a, b)` and
+//! `if(cond, a, b)`.
+//!
+//! `if(a > b, x, y)` becomes `if_pos(a - b, x, y)`; `a >= b` is exactly "not b > a", so it
+//! becomes `if_pos(b - a, y, x)` (and `<`, `<=` likewise), which keeps the behaviour at
+//! equality exact.
+//!
+//! Nesting (parentheses, calls, exponents) is limited to [`MAX_DEPTH`] levels, so hostile
+//! input gives an error, never a stack overflow.
 
-use super::{Pool, E};
+use super::{Func1, Func2, Pool, E};
+
+/// Maximum nesting depth of parentheses, function calls and exponents.
+pub const MAX_DEPTH: usize = 100;
 
 /// A syntax or name error at a byte offset of the source string.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -9,8 +40,20 @@ use super::{Pool, E};
 pub struct ParseError {
     /// Byte offset in the source string (0-based).
     pub offset: usize,
+    /// Length in bytes of the offending piece of source (0 at the end of the input).
+    pub len: usize,
     /// What is wrong.
     pub message: String,
+}
+
+impl ParseError {
+    fn new(offset: usize, len: usize, message: impl Into<String>) -> Self {
+        Self {
+            offset,
+            len,
+            message: message.into(),
+        }
+    }
 }
 
 /// Parse `src` into `pool`; `resolve` maps identifiers to expressions (None: unknown name).
@@ -19,12 +62,984 @@ pub fn parse(
     src: &str,
     resolve: &mut dyn FnMut(&mut Pool, &str) -> Option<E>,
 ) -> Result<E, ParseError> {
-    let s = src.trim();
-    if let Ok(v) = s.parse::<f64>() {
-        return Ok(pool.c(v));
+    let toks = lex(src);
+    let mut p = Parser {
+        src,
+        toks,
+        pos: 0,
+        depth: 0,
+        resolve,
+    };
+    if p.peek()?.tok == Tok::Eof {
+        return Err(ParseError::new(0, src.len(), "empty expression"));
     }
-    resolve(pool, s).ok_or(ParseError {
-        offset: 0,
-        message: format!("unknown name '{s}'"),
+    let e = p.expr(pool)?;
+    let t = p.peek()?;
+    if t.tok != Tok::Eof {
+        return Err(p.unexpected(t));
+    }
+    Ok(e)
+}
+
+/// Parse a lone number, optionally signed and with a unit in brackets (`"-1e5"`,
+/// `"70[bar]"`, converted to SI). None when `src` is anything else or not finite.
+pub fn parse_number(src: &str) -> Option<f64> {
+    let toks = lex(src);
+    let mut i = 0;
+    let mut sign = 1.0;
+    while let Some(t) = toks.get(i) {
+        match t.tok {
+            Tok::Minus => sign = -sign,
+            Tok::Plus => {}
+            _ => break,
+        }
+        i += 1;
+    }
+    match (toks.get(i).map(|t| &t.tok), toks.get(i + 1).map(|t| &t.tok)) {
+        (Some(Tok::Num(v)), Some(Tok::Eof)) => Some(sign * v),
+        _ => None,
+    }
+}
+
+/// SI factor of a unit written in brackets after a number.
+fn unit_factor(s: &str) -> Result<f64, String> {
+    crate::units::parse_unit(s)
+        .map(|(f, _)| f)
+        .map_err(|e| e.to_string())
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Cmp {
+    Gt,
+    Ge,
+    Lt,
+    Le,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Tok {
+    Num(f64),
+    Ident,
+    LParen,
+    RParen,
+    Comma,
+    Plus,
+    Minus,
+    Star,
+    Slash,
+    Caret,
+    Cmp(Cmp),
+    Eof,
+    /// A lexical error; the lexer stops after it.
+    Error(String),
+}
+
+#[derive(Clone, Debug)]
+struct Token {
+    tok: Tok,
+    off: usize,
+    len: usize,
+}
+
+fn is_ident_start(c: char) -> bool {
+    c.is_ascii_alphabetic() || c == '_'
+}
+
+fn is_ident_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || c == '_'
+}
+
+/// Tokenise the whole source; ends with `Eof` or with one `Error` token.
+fn lex(src: &str) -> Vec<Token> {
+    let b = src.as_bytes();
+    let at = |i: usize| -> char { src[i..].chars().next().unwrap_or('\0') };
+    let mut toks = Vec::new();
+    let mut i = 0;
+    let push_err = |toks: &mut Vec<Token>, off: usize, len: usize, msg: String| {
+        toks.push(Token {
+            tok: Tok::Error(msg),
+            off,
+            len,
+        });
+    };
+    while i < b.len() {
+        let c = at(i);
+        if c.is_whitespace() {
+            i += c.len_utf8();
+            continue;
+        }
+        let start = i;
+        let single = |t: Tok| Token {
+            tok: t,
+            off: start,
+            len: 1,
+        };
+        match c {
+            '(' => toks.push(single(Tok::LParen)),
+            ')' => toks.push(single(Tok::RParen)),
+            ',' => toks.push(single(Tok::Comma)),
+            '+' => toks.push(single(Tok::Plus)),
+            '-' => toks.push(single(Tok::Minus)),
+            '*' => toks.push(single(Tok::Star)),
+            '/' => toks.push(single(Tok::Slash)),
+            '^' => toks.push(single(Tok::Caret)),
+            '>' | '<' => {
+                let eq = b.get(i + 1) == Some(&b'=');
+                let cmp = match (c, eq) {
+                    ('>', false) => Cmp::Gt,
+                    ('>', true) => Cmp::Ge,
+                    ('<', false) => Cmp::Lt,
+                    _ => Cmp::Le,
+                };
+                let len = if eq { 2 } else { 1 };
+                toks.push(Token {
+                    tok: Tok::Cmp(cmp),
+                    off: start,
+                    len,
+                });
+                i += len;
+                continue;
+            }
+            _ if c.is_ascii_digit()
+                || (c == '.' && b.get(i + 1).is_some_and(u8::is_ascii_digit)) =>
+            {
+                match lex_number(src, i) {
+                    Ok((v, end)) => {
+                        toks.push(Token {
+                            tok: Tok::Num(v),
+                            off: start,
+                            len: end - start,
+                        });
+                        i = end;
+                        continue;
+                    }
+                    Err(e) => {
+                        push_err(&mut toks, e.offset, e.len, e.message);
+                        return toks;
+                    }
+                }
+            }
+            _ if is_ident_start(c) => {
+                let mut j = i + 1;
+                loop {
+                    match b.get(j) {
+                        Some(&d) if is_ident_char(d as char) => j += 1,
+                        Some(b'.') if b.get(j + 1).is_some_and(|&d| is_ident_start(d as char)) => {
+                            j += 1
+                        }
+                        _ => break,
+                    }
+                }
+                toks.push(Token {
+                    tok: Tok::Ident,
+                    off: start,
+                    len: j - start,
+                });
+                i = j;
+                continue;
+            }
+            _ => {
+                let msg = if c == '[' {
+                    "a unit in brackets must follow a number, e.g. 70[bar]".to_string()
+                } else {
+                    format!("unexpected character '{c}'")
+                };
+                push_err(&mut toks, start, c.len_utf8(), msg);
+                return toks;
+            }
+        }
+        i += 1;
+    }
+    toks.push(Token {
+        tok: Tok::Eof,
+        off: src.len(),
+        len: 0,
+    });
+    toks
+}
+
+/// A number literal starting at byte `i`, with an optional `[unit]`; returns the SI value
+/// and the end offset.
+fn lex_number(src: &str, i: usize) -> Result<(f64, usize), ParseError> {
+    let b = src.as_bytes();
+    let digits = |mut j: usize| {
+        while b.get(j).is_some_and(u8::is_ascii_digit) {
+            j += 1;
+        }
+        j
+    };
+    let mut j = digits(i);
+    if b.get(j) == Some(&b'.') {
+        j = digits(j + 1);
+    }
+    if matches!(b.get(j), Some(b'e' | b'E')) {
+        let k = if matches!(b.get(j + 1), Some(b'+' | b'-')) {
+            j + 2
+        } else {
+            j + 1
+        };
+        if b.get(k).is_some_and(u8::is_ascii_digit) {
+            j = digits(k);
+        }
+    }
+    let text = &src[i..j];
+    let mut v: f64 = text
+        .parse()
+        .map_err(|_| ParseError::new(i, j - i, format!("invalid number '{text}'")))?;
+    if !v.is_finite() {
+        return Err(ParseError::new(
+            i,
+            j - i,
+            format!("number '{text}' is out of range"),
+        ));
+    }
+    // Optional unit in brackets, possibly after blanks.
+    let rest = &src[j..];
+    let skip = rest.len() - rest.trim_start().len();
+    let mut end = j;
+    if rest[skip..].starts_with('[') {
+        let open = j + skip;
+        let Some(close_rel) = src[open..].find(']') else {
+            return Err(ParseError::new(open, 1, "unclosed '[' of a unit"));
+        };
+        let close = open + close_rel;
+        let unit = &src[open + 1..close];
+        let uoff = open + 1 + (unit.len() - unit.trim_start().len());
+        let unit = unit.trim();
+        if unit.is_empty() {
+            return Err(ParseError::new(open, close + 1 - open, "empty unit '[]'"));
+        }
+        let f = unit_factor(unit).map_err(|m| ParseError::new(uoff, unit.len(), m))?;
+        v *= f;
+        if !v.is_finite() {
+            return Err(ParseError::new(
+                i,
+                close + 1 - i,
+                "value with its unit is out of range",
+            ));
+        }
+        end = close + 1;
+    }
+    Ok((v, end))
+}
+
+/// What a function name stands for.
+#[derive(Clone, Copy)]
+enum Fun {
+    F1(Func1),
+    Log10,
+    /// max/min of two or more arguments.
+    Fold(Func2),
+    F2(Func2),
+    Pow,
+    Clamp,
+    If,
+}
+
+fn function(name: &str) -> Option<Fun> {
+    use Func1::*;
+    Some(match name {
+        "sin" => Fun::F1(Sin),
+        "cos" => Fun::F1(Cos),
+        "tan" => Fun::F1(Tan),
+        "exp" => Fun::F1(Exp),
+        "ln" | "log" => Fun::F1(Ln),
+        "log10" => Fun::Log10,
+        "sqrt" => Fun::F1(Sqrt),
+        "abs" => Fun::F1(Abs),
+        "sign" => Fun::F1(Sign),
+        "tanh" => Fun::F1(Tanh),
+        "atan" => Fun::F1(Atan),
+        "asin" => Fun::F1(Asin),
+        "acos" => Fun::F1(Acos),
+        "sinh" => Fun::F1(Sinh),
+        "cosh" => Fun::F1(Cosh),
+        "step" => Fun::F1(Step),
+        "max" => Fun::Fold(Func2::Max),
+        "min" => Fun::Fold(Func2::Min),
+        "atan2" => Fun::F2(Func2::Atan2),
+        "sroot" => Fun::F2(Func2::Sroot),
+        "pow" => Fun::Pow,
+        "clamp" => Fun::Clamp,
+        "if" => Fun::If,
+        _ => return None,
     })
+}
+
+/// `e`, unless it folded to a non-finite constant (an error at token `t`).
+fn finite(pool: &Pool, e: E, t: &Token) -> Result<E, ParseError> {
+    match pool.as_const(e) {
+        Some(v) if !v.is_finite() => Err(ParseError::new(
+            t.off,
+            t.len,
+            "constant expression is not finite",
+        )),
+        _ => Ok(e),
+    }
+}
+
+struct Parser<'s, 'r> {
+    src: &'s str,
+    toks: Vec<Token>,
+    pos: usize,
+    depth: usize,
+    resolve: &'r mut dyn FnMut(&mut Pool, &str) -> Option<E>,
+}
+
+impl Parser<'_, '_> {
+    /// The current token (a lexical error surfaces here, when the parser reaches it).
+    fn peek(&self) -> Result<Token, ParseError> {
+        let t = self.toks.get(self.pos).cloned().unwrap_or(Token {
+            tok: Tok::Eof,
+            off: self.src.len(),
+            len: 0,
+        });
+        match t.tok {
+            Tok::Error(m) => Err(ParseError::new(t.off, t.len, m)),
+            _ => Ok(t),
+        }
+    }
+
+    fn bump(&mut self) {
+        if self.pos < self.toks.len() {
+            self.pos += 1;
+        }
+    }
+
+    fn text(&self, t: &Token) -> &str {
+        self.src.get(t.off..t.off + t.len).unwrap_or("")
+    }
+
+    fn enter(&mut self, at: &Token) -> Result<(), ParseError> {
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return Err(ParseError::new(
+                at.off,
+                at.len,
+                "expression nested too deeply",
+            ));
+        }
+        Ok(())
+    }
+
+    fn leave(&mut self) {
+        self.depth = self.depth.saturating_sub(1);
+    }
+
+    /// Error for a token that cannot continue the expression here.
+    fn unexpected(&self, t: Token) -> ParseError {
+        let s = self.text(&t);
+        let msg = match t.tok {
+            Tok::Eof => "unexpected end of expression".to_string(),
+            Tok::Cmp(_) => {
+                format!("comparison '{s}' is only allowed as the condition of if(...)")
+            }
+            Tok::Num(_) | Tok::Ident => format!("unexpected '{s}' (missing operator?)"),
+            _ => format!("unexpected '{s}'"),
+        };
+        ParseError::new(t.off, t.len, msg)
+    }
+
+    fn expr(&mut self, pool: &mut Pool) -> Result<E, ParseError> {
+        let mut acc = self.term(pool)?;
+        loop {
+            let t = self.peek()?;
+            match t.tok {
+                Tok::Plus => {
+                    self.bump();
+                    let r = self.term(pool)?;
+                    acc = {
+                        let e = pool.add(acc, r);
+                        finite(pool, e, &t)?
+                    };
+                }
+                Tok::Minus => {
+                    self.bump();
+                    let r = self.term(pool)?;
+                    acc = {
+                        let e = pool.sub(acc, r);
+                        finite(pool, e, &t)?
+                    };
+                }
+                _ => return Ok(acc),
+            }
+        }
+    }
+
+    fn term(&mut self, pool: &mut Pool) -> Result<E, ParseError> {
+        let mut acc = self.unary(pool)?;
+        loop {
+            let t = self.peek()?;
+            match t.tok {
+                Tok::Star => {
+                    self.bump();
+                    let r = self.unary(pool)?;
+                    acc = {
+                        let e = pool.mul(acc, r);
+                        finite(pool, e, &t)?
+                    };
+                }
+                Tok::Slash => {
+                    self.bump();
+                    let r = self.unary(pool)?;
+                    if pool.is_const(r, 0.0) {
+                        return Err(ParseError::new(t.off, t.len, "division by zero"));
+                    }
+                    acc = {
+                        let e = pool.div(acc, r);
+                        finite(pool, e, &t)?
+                    };
+                }
+                _ => return Ok(acc),
+            }
+        }
+    }
+
+    fn unary(&mut self, pool: &mut Pool) -> Result<E, ParseError> {
+        let mut negate = false;
+        loop {
+            match self.peek()?.tok {
+                Tok::Minus => negate = !negate,
+                Tok::Plus => {}
+                _ => break,
+            }
+            self.bump();
+        }
+        let p = self.power(pool)?;
+        Ok(if negate { pool.neg(p) } else { p })
+    }
+
+    fn power(&mut self, pool: &mut Pool) -> Result<E, ParseError> {
+        let base = self.primary(pool)?;
+        let t = self.peek()?;
+        if t.tok != Tok::Caret {
+            return Ok(base);
+        }
+        self.bump();
+        self.enter(&t)?;
+        let ex = self.unary(pool)?;
+        self.leave();
+        let e = pool.pow(base, ex);
+        finite(pool, e, &t)
+    }
+
+    fn primary(&mut self, pool: &mut Pool) -> Result<E, ParseError> {
+        let t = self.peek()?;
+        match t.tok {
+            Tok::Num(v) => {
+                self.bump();
+                Ok(pool.c(v))
+            }
+            Tok::Ident => {
+                self.bump();
+                if self.peek()?.tok == Tok::LParen {
+                    return self.call(pool, t);
+                }
+                let name = self.text(&t).to_string();
+                if let Some(e) = (self.resolve)(pool, &name) {
+                    return Ok(e);
+                }
+                if name == "pi" {
+                    return Ok(pool.c(std::f64::consts::PI));
+                }
+                let msg = if function(&name).is_some() {
+                    format!("function '{name}' needs its arguments in parentheses")
+                } else {
+                    format!("unknown name '{name}'")
+                };
+                Err(ParseError::new(t.off, t.len, msg))
+            }
+            Tok::LParen => {
+                self.bump();
+                self.enter(&t)?;
+                let e = self.expr(pool)?;
+                self.close(&t)?;
+                self.leave();
+                Ok(e)
+            }
+            Tok::Eof => Err(ParseError::new(
+                t.off,
+                0,
+                "missing operand at the end of the expression",
+            )),
+            _ => {
+                let s = self.text(&t);
+                let msg = match t.tok {
+                    Tok::Cmp(_) => {
+                        format!("comparison '{s}' is only allowed as the condition of if(...)")
+                    }
+                    _ => format!("missing operand before '{s}'"),
+                };
+                Err(ParseError::new(t.off, t.len, msg))
+            }
+        }
+    }
+
+    /// Expect the `)` that closes the `(` token `open`.
+    fn close(&mut self, open: &Token) -> Result<(), ParseError> {
+        let t = self.peek()?;
+        match t.tok {
+            Tok::RParen => {
+                self.bump();
+                Ok(())
+            }
+            Tok::Eof => Err(ParseError::new(open.off, open.len, "unclosed '('")),
+            _ => Err(self.unexpected(t)),
+        }
+    }
+
+    /// `a > b` and friends, as (switching expression, swap branches).
+    fn condition(&mut self, pool: &mut Pool) -> Result<(E, bool), ParseError> {
+        let a = self.expr(pool)?;
+        let t = self.peek()?;
+        let Tok::Cmp(c) = t.tok else {
+            return Err(ParseError::new(
+                t.off,
+                t.len,
+                "the condition of if must be a comparison: a > b, a >= b, a < b or a <= b",
+            ));
+        };
+        self.bump();
+        let b = self.expr(pool)?;
+        Ok(match c {
+            Cmp::Gt => (pool.sub(a, b), false),
+            Cmp::Lt => (pool.sub(b, a), false),
+            // a >= b  <=>  not (b > a)
+            Cmp::Ge => (pool.sub(b, a), true),
+            Cmp::Le => (pool.sub(a, b), true),
+        })
+    }
+
+    /// A call `name(...)`; the name has been consumed and the current token is `(`.
+    fn call(&mut self, pool: &mut Pool, name_tok: Token) -> Result<E, ParseError> {
+        let name = self.text(&name_tok).to_string();
+        let Some(fun) = function(&name) else {
+            return Err(ParseError::new(
+                name_tok.off,
+                name_tok.len,
+                format!("unknown function '{name}'"),
+            ));
+        };
+        let open = self.peek()?;
+        self.bump();
+        self.enter(&open)?;
+        let mut args: Vec<E> = Vec::new();
+        let mut cond: Option<(E, bool)> = None;
+        if self.peek()?.tok == Tok::RParen {
+            self.bump();
+        } else {
+            loop {
+                if matches!(fun, Fun::If) && cond.is_none() && args.is_empty() {
+                    cond = Some(self.condition(pool)?);
+                } else {
+                    args.push(self.expr(pool)?);
+                }
+                let t = self.peek()?;
+                match t.tok {
+                    Tok::Comma => self.bump(),
+                    Tok::RParen => {
+                        self.bump();
+                        break;
+                    }
+                    Tok::Eof => {
+                        return Err(ParseError::new(open.off, open.len, "unclosed '('"));
+                    }
+                    _ => return Err(self.unexpected(t)),
+                }
+            }
+        }
+        self.leave();
+        let r = apply(pool, fun, cond, &args, &name, &name_tok)?;
+        finite(pool, r, &name_tok)
+    }
+}
+
+/// Build the node of a call from its parsed arguments (checking the arity).
+fn apply(
+    pool: &mut Pool,
+    fun: Fun,
+    cond: Option<(E, bool)>,
+    args: &[E],
+    name: &str,
+    name_tok: &Token,
+) -> Result<E, ParseError> {
+    let arity_err = |what: &str| {
+        ParseError::new(
+            name_tok.off,
+            name_tok.len,
+            format!("function '{name}' takes {what}"),
+        )
+    };
+    Ok(match fun {
+        Fun::F1(f) => match args[..] {
+            [a] => pool.f1(f, a),
+            _ => return Err(arity_err("1 argument")),
+        },
+        Fun::Log10 => match args[..] {
+            [a] => {
+                let l = pool.f1(Func1::Ln, a);
+                let l10 = pool.c(std::f64::consts::LN_10);
+                pool.div(l, l10)
+            }
+            _ => return Err(arity_err("1 argument")),
+        },
+        Fun::Fold(f) => match args[..] {
+            [first, ref rest @ ..] if !rest.is_empty() => {
+                rest.iter().fold(first, |acc, &x| pool.f2(f, acc, x))
+            }
+            _ => return Err(arity_err("at least 2 arguments")),
+        },
+        Fun::F2(f) => match args[..] {
+            [a, b] => pool.f2(f, a, b),
+            _ => return Err(arity_err("2 arguments")),
+        },
+        Fun::Pow => match args[..] {
+            [a, b] => pool.pow(a, b),
+            _ => return Err(arity_err("2 arguments")),
+        },
+        Fun::Clamp => match args[..] {
+            [x, lo, hi] => pool.clamp(x, lo, hi),
+            _ => return Err(arity_err("3 arguments")),
+        },
+        Fun::If => match (cond, args) {
+            (Some((c, swap)), &[a, b]) => {
+                if swap {
+                    pool.if_pos(c, b, a)
+                } else {
+                    pool.if_pos(c, a, b)
+                }
+            }
+            _ => return Err(arity_err("3 arguments")),
+        },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::expr::Var;
+    use std::collections::HashMap;
+
+    /// A pool plus a resolver that makes every name except `foo`/`bar`/`sin` a parameter.
+    struct Ctx {
+        pool: Pool,
+        names: HashMap<String, Var>,
+    }
+
+    impl Ctx {
+        fn new() -> Self {
+            Self {
+                pool: Pool::new(),
+                names: HashMap::new(),
+            }
+        }
+
+        fn parse(&mut self, s: &str) -> Result<E, ParseError> {
+            let names = &mut self.names;
+            parse(&mut self.pool, s, &mut |pool, name| {
+                if matches!(name, "foo" | "bar" | "sin" | "pi") {
+                    return None;
+                }
+                let n = names.len() as u32;
+                let v = *names.entry(name.to_string()).or_insert(Var::Param(n));
+                pool.set_name(v, name);
+                Some(pool.var(v))
+            })
+        }
+
+        /// Parse and evaluate with the given variable values.
+        fn eval(&mut self, s: &str, vals: &[(&str, f64)]) -> f64 {
+            let e = self.parse(s).unwrap_or_else(|err| panic!("{s}: {err:?}"));
+            let map: HashMap<Var, f64> = vals
+                .iter()
+                .filter_map(|(n, v)| self.names.get(*n).map(|&var| (var, *v)))
+                .collect();
+            self.pool
+                .eval(e, &|v| map.get(&v).copied().unwrap_or(f64::NAN))
+        }
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * (1.0 + b.abs())
+    }
+
+    #[test]
+    fn evaluates_precedence_and_associativity() {
+        let mut c = Ctx::new();
+        let x = [("x", 3.0), ("y", 2.0), ("z", 5.0)];
+        let cases: &[(&str, f64)] = &[
+            ("1 + 2 * 3", 7.0),
+            ("(1 + 2) * 3", 9.0),
+            ("10 - 4 - 3", 3.0),
+            ("2 * 3 / 4 * 5", 7.5),
+            ("2^3^2", 512.0),
+            ("(2^3)^2", 64.0),
+            ("-x^2", -9.0),
+            ("(-x)^2", 9.0),
+            ("-2^2", -4.0),
+            ("2^-1", 0.5),
+            ("-x * y", -6.0),
+            ("x - -y", 5.0),
+            ("+x", 3.0),
+            ("--x", 3.0),
+            ("x^2 - 3*x + 1", 1.0),
+            ("x / y / z", 0.3),
+            ("-1e5", -1e5),
+            ("1.5e-3 * 2", 3e-3),
+            (".5 + 2.", 2.5),
+            ("2*pi*x", 6.0 * std::f64::consts::PI),
+            ("70[bar]", 7e6),
+            ("2[mm]", 0.002),
+            ("2 [mm] * x", 0.006),
+            ("-70[bar]", -7e6),
+        ];
+        for &(s, want) in cases {
+            let got = c.eval(s, &x);
+            assert!(close(got, want), "{s}: {got} != {want}");
+        }
+    }
+
+    #[test]
+    fn evaluates_functions() {
+        let mut c = Ctx::new();
+        let v = [
+            ("x", 0.3),
+            ("y", -2.0),
+            ("d", 1e4),
+            ("A.e", 2.0),
+            ("B.f", 4.0),
+        ];
+        let cases: &[(&str, f64)] = &[
+            ("sin(x) + cos(x)", 0.3f64.sin() + 0.3f64.cos()),
+            ("tan(x)", 0.3f64.tan()),
+            (
+                "exp(x) * ln(2) - log(3)",
+                0.3f64.exp() * 2f64.ln() - 3f64.ln(),
+            ),
+            ("log10(1000)", 3.0),
+            ("log10(x)", 0.3f64.log10()),
+            ("sqrt(4) + abs(y) + sign(y)", 3.0),
+            ("tanh(x) + atan(x) + asin(x) + acos(x)", {
+                let x = 0.3f64;
+                x.tanh() + x.atan() + x.asin() + x.acos()
+            }),
+            ("sinh(x) - cosh(x)", 0.3f64.sinh() - 0.3f64.cosh()),
+            ("step(x) + 10 * step(y) + 100 * step(0 * x)", 101.0),
+            ("max(x, y)", 0.3),
+            ("min(x, y)", -2.0),
+            ("max(1, y, x, 0.2)", 1.0),
+            ("min(x, 7, y, 3)", -2.0),
+            ("atan2(y, x)", (-2.0f64).atan2(0.3)),
+            ("sroot(y, d)", -2.0 / (4.0f64 + 1e8).sqrt().sqrt()),
+            ("clamp(y, -1, 1) + clamp(x, 0, 0.1)", -0.9),
+            ("pow(x, 2)", 0.09),
+            ("A.e * B.f", 8.0),
+        ];
+        for &(s, want) in cases {
+            let got = c.eval(s, &v);
+            assert!(close(got, want), "{s}: {got} != {want}");
+        }
+    }
+
+    #[test]
+    fn if_with_each_comparison() {
+        let mut c = Ctx::new();
+        for (xv, gt, ge, lt, le) in [
+            (1.0, 0.0, 0.0, 1.0, 1.0),
+            (2.0, 0.0, 1.0, 0.0, 1.0),
+            (3.0, 1.0, 1.0, 0.0, 0.0),
+        ] {
+            let v = [("x", xv)];
+            assert_eq!(c.eval("if(x > 2, 1, 0)", &v), gt, "x={xv} >");
+            assert_eq!(c.eval("if(x >= 2, 1, 0)", &v), ge, "x={xv} >=");
+            assert_eq!(c.eval("if(x < 2, 1, 0)", &v), lt, "x={xv} <");
+            assert_eq!(c.eval("if(x <= 2, 1, 0)", &v), le, "x={xv} <=");
+        }
+        let v = [("x", 0.12), ("stroke", 0.1), ("k_stop", 1e6)];
+        let got = c.eval("if(x > stroke, k_stop * (x - stroke), 0)", &v);
+        assert!(close(got, 2e4), "{got}");
+        // Arithmetic binds tighter than the comparison.
+        assert_eq!(c.eval("if(x + 1 > 2 * x, 5, 6)", &[("x", 0.5)]), 5.0);
+    }
+
+    #[test]
+    fn model_file_examples_parse() {
+        let mut c = Ctx::new();
+        for s in [
+            "q / C",
+            "K_VPL * max(y, 0) * sroot(P_S - p_A, dp_lam)",
+            "beta * s / (s + p_knee)",
+            "C1.q / spool.x_v",
+            "_x1 + a_b.c_d",
+        ] {
+            assert!(c.parse(s).is_ok(), "{s}");
+        }
+    }
+
+    #[test]
+    fn resolve_is_asked_first_for_pi() {
+        let mut pool = Pool::new();
+        let mine = pool.var(Var::Param(7));
+        let e = parse(&mut pool, "pi", &mut |_, n| (n == "pi").then_some(mine));
+        assert_eq!(e, Ok(mine));
+        let e = parse(&mut pool, "pi", &mut |_, _| None);
+        assert_eq!(e.map(|e| pool.as_const(e)), Ok(Some(std::f64::consts::PI)));
+    }
+
+    #[test]
+    fn errors_with_offsets() {
+        let cases: &[(&str, usize, &str)] = &[
+            ("", 0, "empty expression"),
+            ("   ", 0, "empty expression"),
+            ("x + foo", 4, "unknown name 'foo'"),
+            ("sinn(x)", 0, "unknown function 'sinn'"),
+            ("x + 1)", 5, "unexpected ')'"),
+            ("(x + 1", 0, "unclosed '('"),
+            ("max(x, (y)", 3, "unclosed '('"),
+            ("x +", 3, "missing operand at the end of the expression"),
+            ("x * / y", 4, "missing operand before '/'"),
+            ("()", 1, "missing operand before ')'"),
+            ("max(x,)", 6, "missing operand before ')'"),
+            ("max(x)", 0, "function 'max' takes at least 2 arguments"),
+            ("1 + min()", 4, "function 'min' takes at least 2 arguments"),
+            ("sin(x, y)", 0, "function 'sin' takes 1 argument"),
+            ("atan2(x)", 0, "function 'atan2' takes 2 arguments"),
+            ("clamp(x, 1)", 0, "function 'clamp' takes 3 arguments"),
+            ("if(x > 1, 2)", 0, "function 'if' takes 3 arguments"),
+            ("if()", 0, "function 'if' takes 3 arguments"),
+            (
+                "if(x, 1, 2)",
+                4,
+                "the condition of if must be a comparison: a > b, a >= b, a < b or a <= b",
+            ),
+            (
+                "x > 2",
+                2,
+                "comparison '>' is only allowed as the condition of if(...)",
+            ),
+            (
+                "if(x > 1, y <= 2, 3)",
+                12,
+                "comparison '<=' is only allowed as the condition of if(...)",
+            ),
+            (
+                "max(x >= 1, 2)",
+                6,
+                "comparison '>=' is only allowed as the condition of if(...)",
+            ),
+            ("x y", 2, "unexpected 'y' (missing operator?)"),
+            ("2x", 1, "unexpected 'x' (missing operator?)"),
+            ("1e999", 0, "number '1e999' is out of range"),
+            ("x + 2 $", 6, "unexpected character '$'"),
+            ("x = 2", 2, "unexpected character '='"),
+            ("é + 1", 0, "unexpected character 'é'"),
+            ("x + µ", 4, "unexpected character 'µ'"),
+            ("1 / 0", 2, "division by zero"),
+            ("x / (2 - 2)", 2, "division by zero"),
+            ("1e308 * 10", 6, "constant expression is not finite"),
+            ("2 + ln(0)", 4, "constant expression is not finite"),
+            ("sqrt(-1)", 0, "constant expression is not finite"),
+            ("-1e200^2", 6, "constant expression is not finite"),
+            ("2[bar", 1, "unclosed '[' of a unit"),
+            ("2[]", 1, "empty unit '[]'"),
+            (
+                "x[bar]",
+                1,
+                "a unit in brackets must follow a number, e.g. 70[bar]",
+            ),
+            (
+                "sin + 1",
+                0,
+                "function 'sin' needs its arguments in parentheses",
+            ),
+            ("x.", 1, "unexpected character '.'"),
+        ];
+        let mut c = Ctx::new();
+        for &(s, off, msg) in cases {
+            match c.parse(s) {
+                Ok(e) => panic!("{s}: parsed as {e:?}"),
+                Err(err) => {
+                    assert_eq!((err.offset, err.message.as_str()), (off, msg), "{s}");
+                    assert!(err.offset + err.len <= s.len(), "{s}: span out of range");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn nesting_is_limited() {
+        let mut c = Ctx::new();
+        let ok = format!("{}x{}", "(".repeat(50), ")".repeat(50));
+        assert!(c.parse(&ok).is_ok());
+        for deep in [
+            format!("{}x{}", "(".repeat(200), ")".repeat(200)),
+            "(".repeat(100_000),
+            "sin(".repeat(10_000),
+            "x^".repeat(10_000) + "x",
+        ] {
+            let err = c.parse(&deep).err().map(|e| e.message);
+            assert_eq!(err.as_deref(), Some("expression nested too deeply"));
+        }
+        // Long flat chains and many signs need no recursion.
+        let long = vec!["x"; 20_000].join(" + ");
+        assert!(c.parse(&long).is_ok());
+        let signs = "-".repeat(10_001) + "x";
+        let v = c.eval(&signs, &[("x", 2.0)]);
+        assert_eq!(v, -2.0);
+    }
+
+    #[test]
+    fn parse_number_helper() {
+        assert_eq!(parse_number("-1e5"), Some(-1e5));
+        assert_eq!(parse_number(" 70[bar] "), Some(7e6));
+        assert_eq!(parse_number("2[mm]"), Some(0.002));
+        assert_eq!(parse_number("0.5"), Some(0.5));
+        assert_eq!(parse_number("1e999"), None);
+        assert_eq!(parse_number("x"), None);
+        assert_eq!(parse_number("1 + 2"), None);
+        assert_eq!(parse_number(""), None);
+        assert_eq!(parse_number("-"), None);
+    }
+
+    /// Tiny deterministic PRNG (xorshift64*).
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+        }
+
+        fn below(&mut self, n: usize) -> usize {
+            (self.next() % n as u64) as usize
+        }
+    }
+
+    #[test]
+    fn random_input_never_panics() {
+        const PIECES: &[&str] = &[
+            "x", "y", "A.e", "foo", "1", "2.5", "1e3", "1e", ".", "e", "+", "-", "*", "/", "^",
+            "(", ")", ",", " ", "max", "min", "if", "sin", "log10", "clamp", "sroot", "pi", ">",
+            ">=", "<", "<=", "=", "[", "]", "bar", "[bar]", "_", "µ", "é", "π", "😀", "\u{0}",
+            "\t", "1e308", "9", "0",
+        ];
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let mut c = Ctx::new();
+        let mut n_ok = 0;
+        for _ in 0..20_000 {
+            let len = 1 + rng.below(12);
+            let s: String = (0..len).map(|_| PIECES[rng.below(PIECES.len())]).collect();
+            match c.parse(&s) {
+                Ok(_) => n_ok += 1,
+                Err(e) => {
+                    assert!(e.offset <= s.len() && e.offset + e.len <= s.len(), "{s:?}");
+                    assert!(s.is_char_boundary(e.offset), "{s:?}");
+                    assert!(!e.message.is_empty());
+                }
+            }
+        }
+        assert!(n_ok > 100, "too few valid samples: {n_ok}");
+    }
 }
