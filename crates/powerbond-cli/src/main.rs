@@ -153,7 +153,12 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 model.signals.len(),
                 model.params.len()
             )?;
-            writeln!(o, "  {} states: {}", sys.n_states(), sys.state_names().join(", "))?;
+            writeln!(
+                o,
+                "  {} states: {}",
+                sys.n_states(),
+                sys.state_names().join(", ")
+            )?;
             writeln!(o, "  outputs: {}", sys.output_names().join(", "))?;
             if !sys.report.derivative.is_empty() {
                 writeln!(
@@ -196,7 +201,13 @@ fn run(cli: Cli) -> Result<(), Failure> {
 fn causality_text(sys: &System, steps: bool) -> String {
     let r = &sys.report;
     let mut s = String::new();
-    let w1 = r.strokes.iter().map(|x| x.bond.len()).max().unwrap_or(4).max(4);
+    let w1 = r
+        .strokes
+        .iter()
+        .map(|x| x.bond.len())
+        .max()
+        .unwrap_or(4)
+        .max(4);
     let w2 = r
         .strokes
         .iter()

@@ -422,7 +422,11 @@ pub(crate) fn elements_of_symbol(model: &Model, s: SymId) -> Vec<String> {
             ]
         }
         SymbolKind::Stored(el) => vec![model.elements[el].name.clone()],
-        SymbolKind::Signal(k) => vec![model.signals.get(k).map(|s| s.block.clone()).unwrap_or_default()],
+        SymbolKind::Signal(k) => vec![model
+            .signals
+            .get(k)
+            .map(|s| s.block.clone())
+            .unwrap_or_default()],
         SymbolKind::BlockState(_) => vec![],
     }
 }

@@ -119,16 +119,18 @@ impl<'a> Resolver<'a> {
         let (tears, order) = tear(comp, adj, &in_comp);
         // Resolve the non-tear members with the tears as unknowns.
         for &s in &order {
-            let d = self.defs[s]
-                .ok_or_else(|| CompileError::Internal(format!("no definition for {}", self.name(s))))?;
+            let d = self.defs[s].ok_or_else(|| {
+                CompileError::Internal(format!("no definition for {}", self.name(s)))
+            })?;
             let r = self.subst(d);
             self.resolved[s] = Some(r);
         }
         // Residuals z - def(z) = 0, with the tears still unknown.
         let mut residuals = Vec::new();
         for &z in &tears {
-            let d = self.defs[z]
-                .ok_or_else(|| CompileError::Internal(format!("no definition for {}", self.name(z))))?;
+            let d = self.defs[z].ok_or_else(|| {
+                CompileError::Internal(format!("no definition for {}", self.name(z)))
+            })?;
             let rd = self.subst(d);
             let zv = self.pool.var(Var::Unknown(z as u32));
             residuals.push(self.pool.sub(zv, rd));
@@ -146,16 +148,17 @@ impl<'a> Resolver<'a> {
         elements.sort();
         elements.dedup();
         let names: Vec<String> = tears.iter().map(|&z| self.name(z)).collect();
-        let sol = solve_linear(self.pool, &residuals, &unknowns, self.model).map_err(|e| match e {
-            LinErr::Nonlinear => CompileError::NonlinearLoop {
-                unknowns: names.clone(),
-                elements: elements.clone(),
-            },
-            LinErr::Singular => CompileError::SingularLoop {
-                unknowns: names.clone(),
-                elements: elements.clone(),
-            },
-        })?;
+        let sol =
+            solve_linear(self.pool, &residuals, &unknowns, self.model).map_err(|e| match e {
+                LinErr::Nonlinear => CompileError::NonlinearLoop {
+                    unknowns: names.clone(),
+                    elements: elements.clone(),
+                },
+                LinErr::Singular => CompileError::SingularLoop {
+                    unknowns: names.clone(),
+                    elements: elements.clone(),
+                },
+            })?;
         // Substitute the solution into the tears and every member.
         let roots: Vec<E> = comp
             .iter()
@@ -209,7 +212,8 @@ impl<'a> Resolver<'a> {
                 if self.pool.depends_on(g, is_u) {
                     return Err(CompileError::DerivativeNonlinear {
                         element: el.name.clone(),
-                        hint: "what it receives depends on another element in derivative causality".into(),
+                        hint: "what it receives depends on another element in derivative causality"
+                            .into(),
                     });
                 }
                 // dg/dt = sum_j dg/dx_j F_j + dg/dt|explicit

@@ -356,7 +356,9 @@ pub(crate) fn build(
     }
     for (i, s) in caus.storage.iter().enumerate() {
         match s {
-            Some(StorageCausality::Integral) => report.integral.push(model.elements[i].name.clone()),
+            Some(StorageCausality::Integral) => {
+                report.integral.push(model.elements[i].name.clone())
+            }
             Some(StorageCausality::Derivative) => {
                 report.derivative.push(model.elements[i].name.clone())
             }

@@ -8,7 +8,7 @@
 //! and needs no recursion.
 //!
 //! From one representation the project gets readable state equations
-//! ([`print`]), exact symbolic Jacobians ([`Pool::diff`]), sparsity patterns
+//! ([`print`](self::print)), exact symbolic Jacobians ([`Pool::diff`]), sparsity patterns
 //! ([`Pool::state_deps`]) and a flat, allocation-free evaluator ([`tape::Tape`]).
 
 pub mod parse;
@@ -324,7 +324,22 @@ impl Pool {
             (_, Some(-1.0)) => return self.neg(a),
             _ => {}
         }
-        // Pull negations out so that -a * b and a * -b share a node.
+        // Pull negations (and negative constant factors) out so that -a * b, a * -b
+        // and (-2) * x / -(2 * x) share a node.
+        if let Some(x) = self.as_const(a) {
+            if x < 0.0 {
+                let pa = self.c(-x);
+                let m = self.mul(pa, b);
+                return self.neg(m);
+            }
+        }
+        if let Some(y) = self.as_const(b) {
+            if y < 0.0 {
+                let pb = self.c(-y);
+                let m = self.mul(a, pb);
+                return self.neg(m);
+            }
+        }
         if let Node::F1(Func1::Neg, ia) = self.node(a) {
             let m = self.mul(ia, b);
             return self.neg(m);
@@ -349,7 +364,8 @@ impl Pool {
     /// a / b
     pub fn div(&mut self, a: E, b: E) -> E {
         match (self.as_const(a), self.as_const(b)) {
-            (Some(x), Some(y)) if y != 0.0 => return self.c(x / y),
+            (_, Some(0.0)) => {}
+            (Some(x), Some(y)) => return self.c(x / y),
             (Some(0.0), _) => return a,
             (_, Some(1.0)) => return a,
             (_, Some(-1.0)) => return self.neg(a),
@@ -432,7 +448,7 @@ impl Pool {
         if let (Some(v), Some(l), Some(h)) =
             (self.as_const(x), self.as_const(lo), self.as_const(hi))
         {
-            return self.c(v.max(l).min(h));
+            return self.c(clamp(v, l, h));
         }
         self.intern(Node::Clamp(x, lo, hi))
     }
@@ -967,7 +983,13 @@ pub fn eval_f2(f: Func2, a: f64, b: f64) -> f64 {
         Func2::Max => a.max(b),
         Func2::Min => a.min(b),
         Func2::Atan2 => a.atan2(b),
-        Func2::Sroot => a / (a * a + b * b).sqrt().sqrt(),
+        Func2::Sroot => {
+            if a == 0.0 {
+                0.0
+            } else {
+                a / (a * a + b * b).sqrt().sqrt()
+            }
+        }
     }
 }
 

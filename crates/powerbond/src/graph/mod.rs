@@ -42,8 +42,13 @@ impl Domain {
     }
 
     /// The names accepted by [`Domain::parse`] (canonical spelling).
-    pub const NAMES: [&'static str; 5] =
-        ["translation", "rotation", "electrical", "hydraulic", "signal"];
+    pub const NAMES: [&'static str; 5] = [
+        "translation",
+        "rotation",
+        "electrical",
+        "hydraulic",
+        "signal",
+    ];
 
     /// Canonical name.
     pub fn name(self) -> &'static str {

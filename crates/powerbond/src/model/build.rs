@@ -48,8 +48,7 @@ const DISP: usize = 2;
 const MOM: usize = 3;
 
 /// The element types the reader accepts, for messages.
-pub const ELEMENT_TYPES: &str =
-    "Se, Sf, C, I, R, TF, GY, 0, 1, MSe, MSf, MC, MI, MR, MTF, MGY";
+pub const ELEMENT_TYPES: &str = "Se, Sf, C, I, R, TF, GY, 0, 1, MSe, MSf, MC, MI, MR, MTF, MGY";
 
 /// The signal block types the reader accepts, for messages.
 pub const BLOCK_TYPES: &str = "constant, gain, sum, product, integrator, first_order, second_order, transfer_function, limiter, step, ramp, sine, chirp, table, expression";
@@ -86,8 +85,24 @@ fn allowed_keys(k: Kind) -> &'static [&'static str] {
     match k {
         Kind::Se => &["effort", "domain", "description"],
         Kind::Sf => &["flow", "domain", "description"],
-        Kind::C => &["C", "effort", "capacitance", "q0", "e0", "domain", "description"],
-        Kind::I => &["I", "flow", "inertance", "p0", "f0", "domain", "description"],
+        Kind::C => &[
+            "C",
+            "effort",
+            "capacitance",
+            "q0",
+            "e0",
+            "domain",
+            "description",
+        ],
+        Kind::I => &[
+            "I",
+            "flow",
+            "inertance",
+            "p0",
+            "f0",
+            "domain",
+            "description",
+        ],
         Kind::R => &["R", "effort", "flow", "domain", "description"],
         Kind::TF | Kind::GY => &["ratio", "domain1", "domain2", "description"],
         Kind::Zero | Kind::One => &["domain", "description"],
@@ -137,9 +152,8 @@ impl Ctx {
                 &v.loc,
                 format!("{what}: expected a number or an expression"),
             )),
-            Value::Text(s) => {
-                if let Some(q) = quantity(s) {
-                    let q = q.map_err(|m| err(ErrorKind::Unit, &v.loc, format!("{what}: {m}")))?;
+            Value::Text(s) => match self.text_value(s, &v, locals, what)? {
+                TextValue::Quantity(q) => {
                     if let Some(exp) = expected {
                         if q.dim != exp && q.dim != Dimension::NONE {
                             return Err(err(
@@ -153,55 +167,75 @@ impl Ctx {
                             ));
                         }
                     }
-                    return Ok(self.model.pool.c(q.value));
+                    Ok(self.model.pool.c(q.value))
                 }
-                // A lone parameter name: check its unit when it has one.
-                if let (Some(exp), Some(Ref::Param(i))) = (expected, self.names.get(s.trim())) {
-                    if let Some(d) = self.model.params[*i as usize].dim {
-                        if d != exp && d != Dimension::NONE {
-                            return Err(err(
-                                ErrorKind::Unit,
-                                &v.loc,
-                                format!(
-                                    "{what}: parameter '{}' is {}, expected {}",
-                                    s.trim(),
-                                    d.describe(),
-                                    exp.describe()
-                                ),
-                            ));
+                TextValue::Expr(e) => {
+                    // A lone parameter name: check its unit when it has one.
+                    if let (Some(exp), Some(Ref::Param(i))) = (expected, self.names.get(s.trim())) {
+                        if let Some(d) = self.model.params[*i as usize].dim {
+                            if d != exp && d != Dimension::NONE {
+                                return Err(err(
+                                    ErrorKind::Unit,
+                                    &v.loc,
+                                    format!(
+                                        "{what}: parameter '{}' is {}, expected {}",
+                                        s.trim(),
+                                        d.describe(),
+                                        exp.describe()
+                                    ),
+                                ));
+                            }
                         }
                     }
+                    Ok(e)
                 }
-                let mut pool = std::mem::take(&mut self.model.pool);
-                let names = &self.names;
-                let mut resolve = |p: &mut Pool, name: &str| -> Option<E> {
-                    let r = locals
-                        .iter()
-                        .find(|(n, _)| *n == name)
-                        .map(|(_, r)| *r)
-                        .or_else(|| names.get(name).copied());
-                    match r {
-                        Some(Ref::Sym(s)) => Some(p.var(Var::Unknown(s))),
-                        Some(Ref::NegSym(s)) => {
-                            let x = p.var(Var::Unknown(s));
-                            Some(p.neg(x))
-                        }
-                        Some(Ref::Param(i)) => Some(p.var(Var::Param(i))),
-                        None if name == "t" || name == "time" => Some(p.var(Var::Time)),
-                        None if name == "pi" => Some(p.c(std::f64::consts::PI)),
-                        None => None,
-                    }
-                };
-                let r = parse_expr(&mut pool, s, &mut resolve);
-                self.model.pool = pool;
-                r.map_err(|e| {
-                    err(
-                        ErrorKind::Expression,
-                        &v.loc_at(e.offset),
-                        format!("{what}: {}", e.message),
-                    )
-                })
+            },
+        }
+    }
+
+    /// A text value: an expression (names and operators) when it parses as one,
+    /// otherwise a number with a unit ("70 bar").
+    fn text_value(
+        &mut self,
+        s: &str,
+        v: &Spanned,
+        locals: &[(&str, Ref)],
+        what: &str,
+    ) -> Result<TextValue, ModelError> {
+        let mut pool = std::mem::take(&mut self.model.pool);
+        let names = &self.names;
+        let mut resolve = |p: &mut Pool, name: &str| -> Option<E> {
+            let r = locals
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, r)| *r)
+                .or_else(|| names.get(name).copied());
+            match r {
+                Some(Ref::Sym(s)) => Some(p.var(Var::Unknown(s))),
+                Some(Ref::NegSym(s)) => {
+                    let x = p.var(Var::Unknown(s));
+                    Some(p.neg(x))
+                }
+                Some(Ref::Param(i)) => Some(p.var(Var::Param(i))),
+                None if name == "t" || name == "time" => Some(p.var(Var::Time)),
+                None => None,
             }
+        };
+        let r = parse_expr(&mut pool, s, &mut resolve);
+        self.model.pool = pool;
+        match r {
+            Ok(e) => Ok(TextValue::Expr(e)),
+            Err(pe) => match units::parse_quantity(s.trim()) {
+                Ok(q) => Ok(TextValue::Quantity(q)),
+                Err(ue) if looks_like_quantity(s) => {
+                    Err(err(ErrorKind::Unit, &v.loc, format!("{what}: {ue}")))
+                }
+                Err(_) => Err(err(
+                    ErrorKind::Expression,
+                    &v.loc_at(pe.offset),
+                    format!("{what}: {}", pe.message),
+                )),
+            },
         }
     }
 
@@ -250,36 +284,35 @@ impl Ctx {
     }
 }
 
-/// A text that is a quantity (number with optional unit): Some(parse result); an
-/// expression: None.
-fn quantity(s: &str) -> Option<Result<units::Quantity, String>> {
+/// What a text value turned out to be.
+enum TextValue {
+    Expr(E),
+    Quantity(units::Quantity),
+}
+
+/// True for texts written as a number followed by a unit ("70 barr"), so that a failed
+/// parse reports the unit, not the expression syntax.
+fn looks_like_quantity(s: &str) -> bool {
     let t = s.trim();
-    let starts_numeric = t
-        .chars()
-        .next()
-        .is_some_and(|c| c.is_ascii_digit() || c == '.' || c == '-' || c == '+');
-    match units::parse_quantity(t) {
-        Ok(q) => Some(Ok(q)),
-        Err(e) => {
-            // "70 barr": a number followed by what can only be a unit.
-            let rest = t.trim_start_matches(|c: char| {
-                c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E')
-            });
-            let looks_like_unit = starts_numeric
-                && rest.starts_with(' ')
-                && rest
-                    .trim()
-                    .chars()
-                    .all(|c| c.is_alphanumeric() || matches!(c, '/' | '^' | '*' | '(' | ')' | ' ' | '-'))
-                && !rest.trim().is_empty()
-                && t.trim_start_matches(['-', '+']).parse::<f64>().is_err();
-            if looks_like_unit && !rest.contains(['*', '+']) {
-                Some(Err(e.to_string()))
-            } else {
-                None
-            }
-        }
-    }
+    let num_end = t
+        .char_indices()
+        .find(|&(i, c)| {
+            !(c.is_ascii_digit()
+                || c == '.'
+                || ((c == '-' || c == '+')
+                    && (i == 0 || matches!(t.as_bytes()[i - 1], b'e' | b'E')))
+                || ((c == 'e' || c == 'E') && i > 0))
+        })
+        .map(|(i, _)| i)
+        .unwrap_or(t.len());
+    let (num, rest) = t.split_at(num_end);
+    num.parse::<f64>().is_ok()
+        && rest.starts_with(char::is_whitespace)
+        && rest
+            .trim()
+            .chars()
+            .next()
+            .is_some_and(|c| !"+-*/^(".contains(c))
 }
 
 fn text_of(v: &Spanned, what: &str) -> Result<String, ModelError> {
@@ -394,7 +427,9 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
             ));
         }
         ctx.names.insert(p.name.clone(), Ref::Param(i as u32));
-        ctx.model.pool.set_name(Var::Param(i as u32), p.name.clone());
+        ctx.model
+            .pool
+            .set_name(Var::Param(i as u32), p.name.clone());
         ctx.model.params.push(Param {
             name: p.name.clone(),
             value: f64::NAN,
@@ -410,42 +445,39 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
         v.loc = floc(&v.loc);
         match &v.value {
             Value::Number(x) => ctx.model.params[i].value = *x,
-            Value::Text(s) => match quantity(s) {
-                Some(Ok(q)) => {
-                    let pr = &mut ctx.model.params[i];
-                    pr.value = q.value;
-                    if q.dim != Dimension::NONE || s.trim().contains(' ') {
+            Value::Text(s) => {
+                match ctx.text_value(s, &v, &[], &format!("parameter '{}'", p.name))? {
+                    TextValue::Quantity(q) => {
+                        let pr = &mut ctx.model.params[i];
+                        pr.value = q.value;
                         pr.dim = Some(q.dim);
-                        let unit = s.trim().split_once(' ').map(|(_, u)| u.trim().to_string());
-                        pr.unit = unit;
+                        pr.unit = s
+                            .trim()
+                            .split_once(char::is_whitespace)
+                            .map(|(_, u)| u.trim().to_string());
+                    }
+                    TextValue::Expr(e) => {
+                        if ctx
+                            .model
+                            .pool
+                            .depends_on(e, |w| !matches!(w, Var::Param(_)))
+                        {
+                            return Err(err(
+                                ErrorKind::Expression,
+                                &v.loc,
+                                format!(
+                                    "parameter '{}' may only refer to other parameters",
+                                    p.name
+                                ),
+                            ));
+                        }
+                        match ctx.model.pool.as_const(e) {
+                            Some(c) => ctx.model.params[i].value = c,
+                            None => ctx.model.params[i].derived = Some(e),
+                        }
                     }
                 }
-                Some(Err(m)) => {
-                    return Err(err(
-                        ErrorKind::Unit,
-                        &v.loc,
-                        format!("parameter '{}': {m}", p.name),
-                    ))
-                }
-                None => {
-                    let e = ctx.expr(&v, &[], None, &format!("parameter '{}'", p.name))?;
-                    if ctx
-                        .model
-                        .pool
-                        .depends_on(e, |w| !matches!(w, Var::Param(_)))
-                    {
-                        return Err(err(
-                            ErrorKind::Expression,
-                            &v.loc,
-                            format!(
-                                "parameter '{}' may only refer to other parameters",
-                                p.name
-                            ),
-                        ));
-                    }
-                    ctx.model.params[i].derived = Some(e);
-                }
-            },
+            }
             _ => {
                 return Err(err(
                     ErrorKind::Type,
@@ -495,7 +527,11 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
             }
         }
         kinds.push(k);
-        let n_ports = if matches!(k, Kind::TF | Kind::GY) { 2 } else { 1 };
+        let n_ports = if matches!(k, Kind::TF | Kind::GY) {
+            2
+        } else {
+            1
+        };
         let mut domains = vec![None; n_ports];
         let keys: &[&str] = if n_ports == 2 {
             &["domain1", "domain2"]
@@ -509,10 +545,7 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
                     err(
                         ErrorKind::UnknownName,
                         &floc(&f.value.loc),
-                        format!(
-                            "unknown domain '{s}' (known: {})",
-                            Domain::NAMES.join(", ")
-                        ),
+                        format!("unknown domain '{s}' (known: {})", Domain::NAMES.join(", ")),
                     )
                 })?);
             }
@@ -559,7 +592,10 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
                 return Err(err(
                     ErrorKind::UnknownName,
                     &floc(loc),
-                    format!("bond '{} -> {}': unknown element '{name}'{hint}", b.from, b.to),
+                    format!(
+                        "bond '{} -> {}': unknown element '{name}'{hint}",
+                        b.from, b.to
+                    ),
                 ));
             };
             let port = match (kinds[el], port) {
@@ -678,7 +714,10 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
             return Err(err(
                 ErrorKind::Connection,
                 &floc(&it.loc),
-                format!("element '{}' is not connected: {pname} has no bond", it.name),
+                format!(
+                    "element '{}' is not connected: {pname} has no bond",
+                    it.name
+                ),
             ));
         }
         if slots.is_empty() && !raw_bonds.iter().any(|b| b.1 == el || b.3 == el) {
@@ -701,8 +740,18 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
         parent: (0..base).collect(),
     };
     for (k, &(_, from, _, to, _)) in raw_bonds.iter().enumerate() {
-        let a = node_of[from] + if port_use[from].len() == 2 { ports[k].0 } else { 0 };
-        let b = node_of[to] + if port_use[to].len() == 2 { ports[k].1 } else { 0 };
+        let a = node_of[from]
+            + if port_use[from].len() == 2 {
+                ports[k].0
+            } else {
+                0
+            };
+        let b = node_of[to]
+            + if port_use[to].len() == 2 {
+                ports[k].1
+            } else {
+                0
+            };
         dsu.union(a, b);
     }
     let mut declared: HashMap<usize, (Domain, usize, usize)> = HashMap::new();
@@ -808,7 +857,11 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
                     let bond = &ctx.model.bonds[b];
                     let (e, f) = (bond.e, bond.f);
                     // p1: flow into the element; p2: flow out of it.
-                    let along = if p == 0 { bond.to == el } else { bond.from == el };
+                    let along = if p == 0 {
+                        bond.to == el
+                    } else {
+                        bond.from == el
+                    };
                     ctx.names.insert(format!("{name}.e{}", p + 1), Ref::Sym(e));
                     ctx.names.insert(
                         format!("{name}.f{}", p + 1),
@@ -828,12 +881,17 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
                 ctx.names.insert(format!("{name}.e"), Ref::Sym(e));
                 ctx.names.insert(
                     format!("{name}.f"),
-                    if positive { Ref::Sym(f) } else { Ref::NegSym(f) },
+                    if positive {
+                        Ref::Sym(f)
+                    } else {
+                        Ref::NegSym(f)
+                    },
                 );
                 if matches!(kinds[el], Kind::C | Kind::I) {
                     let q = if kinds[el] == Kind::C { "q" } else { "p" };
                     let it = &spec.elements[el];
-                    let coenergy = field(it, "capacitance").is_some() || field(it, "inertance").is_some();
+                    let coenergy =
+                        field(it, "capacitance").is_some() || field(it, "inertance").is_some();
                     let sname = if coenergy {
                         format!("{name}.{}", if kinds[el] == Kind::C { "e" } else { "f" })
                     } else {
@@ -904,7 +962,10 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
         let one_of = |keys: &[&str]| -> Result<(String, Spanned), ModelError> {
             let present: Vec<&str> = keys.iter().copied().filter(|k| get(k).is_some()).collect();
             match present.as_slice() {
-                [one] => Ok((one.to_string(), get(one).unwrap_or_else(|| Spanned::from(0.0)))),
+                [one] => Ok((
+                    one.to_string(),
+                    get(one).unwrap_or_else(|| Spanned::from(0.0)),
+                )),
                 [] => Err(err(
                     ErrorKind::Missing,
                     &loc,
@@ -926,7 +987,9 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
             }
         };
         let kind = match k {
-            Kind::Se => ElementKind::Se(ctx.expr(&need("effort")?, &[], dim(EFFORT), &what("effort"))?),
+            Kind::Se => {
+                ElementKind::Se(ctx.expr(&need("effort")?, &[], dim(EFFORT), &what("effort"))?)
+            }
             Kind::Sf => ElementKind::Sf(ctx.expr(&need("flow")?, &[], dim(FLOW), &what("flow"))?),
             Kind::C | Kind::I => {
                 let is_c = k == Kind::C;
@@ -946,12 +1009,11 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
                     }
                 });
                 let qname = if is_c { "q" } else { "p" };
-                let locals = [
-                    (qname, Ref::Sym(stored)),
-                    ("e", e_ref),
-                    ("f", f_ref),
+                let locals = [(qname, Ref::Sym(stored)), ("e", e_ref), ("f", f_ref)];
+                let co_locals = [
+                    (if is_c { "e" } else { "f" }, Ref::Sym(stored)),
+                    if is_c { ("f", f_ref) } else { ("e", e_ref) },
                 ];
-                let co_locals = [(if is_c { "e" } else { "f" }, Ref::Sym(stored)), if is_c { ("f", f_ref) } else { ("e", e_ref) }];
                 let law_e = if key == lin {
                     let x = ctx.expr(&v, &[], pdim, &what(&key))?;
                     ctx.check_positive(x, &v.loc, &what(&key), false)?;
@@ -1081,7 +1143,10 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
                         return Err(err(
                             ErrorKind::NonPhysical,
                             &v.loc,
-                            format!("{}: the ratio is {r}; it must be finite and non-zero", what("ratio")),
+                            format!(
+                                "{}: the ratio is {r}; it must be finite and non-zero",
+                                what("ratio")
+                            ),
                         ));
                     }
                 }
@@ -1142,7 +1207,12 @@ fn valid_name(s: &str) -> bool {
 fn resolve_derived_params(model: &mut Model) -> Result<(), ModelError> {
     let n = model.params.len();
     let mut state = vec![0u8; n]; // 0 new, 1 visiting, 2 done
-    fn visit(model: &mut Model, i: usize, state: &mut Vec<u8>, path: &mut Vec<usize>) -> Result<(), ModelError> {
+    fn visit(
+        model: &mut Model,
+        i: usize,
+        state: &mut Vec<u8>,
+        path: &mut Vec<usize>,
+    ) -> Result<(), ModelError> {
         if state[i] == 2 {
             return Ok(());
         }
@@ -1156,7 +1226,10 @@ fn resolve_derived_params(model: &mut Model) -> Result<(), ModelError> {
             return Err(ModelError::new(
                 ErrorKind::Cycle,
                 model.params[i].loc.clone(),
-                format!("parameters refer to each other in a cycle: {}", names.join(" -> ")),
+                format!(
+                    "parameters refer to each other in a cycle: {}",
+                    names.join(" -> ")
+                ),
             ));
         }
         state[i] = 1;
@@ -1278,7 +1351,11 @@ fn build_block(
                 }
                 Ok(v)
             }
-            Some(v) => Err(err(ErrorKind::Type, &v.loc, format!("{} must be a list", what(key)))),
+            Some(v) => Err(err(
+                ErrorKind::Type,
+                &v.loc,
+                format!("{} must be a list", what(key)),
+            )),
             None => Err(err(
                 ErrorKind::Missing,
                 &loc,
@@ -1288,7 +1365,7 @@ fn build_block(
     };
     let name = b.name.clone();
     let mut states: Vec<(String, E, E)> = Vec::new(); // (name, initial, deriv) with deriv in terms of state syms
-    // Helper to allocate state symbols.
+                                                      // Helper to allocate state symbols.
     let new_state = |ctx: &mut Ctx, suffix: &str| -> (SymId, E) {
         let s = ctx.model.add_symbol(
             format!("{name}.{suffix}"),
@@ -1424,7 +1501,10 @@ fn build_block(
                 return Err(err(
                     ErrorKind::NonPhysical,
                     &loc,
-                    format!("signal '{}': the leading denominator coefficient is zero", b.name),
+                    format!(
+                        "signal '{}': the leading denominator coefficient is zero",
+                        b.name
+                    ),
                 ));
             }
             // Normalise: a_i / a_n, b_i / a_n, ascending powers.
@@ -1519,21 +1599,23 @@ fn build_block(
         }
         "sine" => {
             let a = opt(ctx, "amplitude", 1.0)?;
-            let w = match (get("omega"), get("frequency")) {
-                (Some(v), None) => ctx.expr(&v, &[], None, &what("omega"))?,
-                (None, Some(v)) => {
-                    let f = ctx.expr(&v, &[], None, &what("frequency"))?;
-                    let tp = ctx.model.pool.c(2.0 * std::f64::consts::PI);
-                    ctx.model.pool.mul(tp, f)
-                }
-                _ => {
-                    return Err(err(
+            let w =
+                match (get("omega"), get("frequency")) {
+                    (Some(v), None) => ctx.expr(&v, &[], None, &what("omega"))?,
+                    (None, Some(v)) => {
+                        let f = ctx.expr(&v, &[], None, &what("frequency"))?;
+                        let tp = ctx.model.pool.c(2.0 * std::f64::consts::PI);
+                        ctx.model.pool.mul(tp, f)
+                    }
+                    _ => return Err(err(
                         ErrorKind::Missing,
                         &loc,
-                        format!("signal block '{}' (sine) needs one of frequency (Hz), omega (rad/s)", b.name),
-                    ))
-                }
-            };
+                        format!(
+                            "signal block '{}' (sine) needs one of frequency (Hz), omega (rad/s)",
+                            b.name
+                        ),
+                    )),
+                };
             let ph = opt(ctx, "phase", 0.0)?;
             let off = opt(ctx, "offset", 0.0)?;
             let pool = &mut ctx.model.pool;
@@ -1582,14 +1664,32 @@ fn build_block(
                         .iter()
                         .map(|it| match &it.value {
                             Value::Number(x) if x.is_finite() => Ok(*x),
-                            Value::Text(s) => units::parse_quantity(s)
-                                .map(|q| q.value)
-                                .map_err(|e| err(ErrorKind::Unit, &floc(&it.loc), format!("{}: {e}", what(key)))),
-                            _ => Err(err(ErrorKind::Type, &floc(&l), format!("{} must be a list of numbers", what(key)))),
+                            Value::Text(s) => {
+                                units::parse_quantity(s).map(|q| q.value).map_err(|e| {
+                                    err(
+                                        ErrorKind::Unit,
+                                        &floc(&it.loc),
+                                        format!("{}: {e}", what(key)),
+                                    )
+                                })
+                            }
+                            _ => Err(err(
+                                ErrorKind::Type,
+                                &floc(&l),
+                                format!("{} must be a list of numbers", what(key)),
+                            )),
                         })
                         .collect(),
-                    Some(v) => Err(err(ErrorKind::Type, &v.loc, format!("{} must be a list of numbers", what(key)))),
-                    None => Err(err(ErrorKind::Missing, &loc, format!("signal block '{}' (table) needs '{key}'", b.name))),
+                    Some(v) => Err(err(
+                        ErrorKind::Type,
+                        &v.loc,
+                        format!("{} must be a list of numbers", what(key)),
+                    )),
+                    None => Err(err(
+                        ErrorKind::Missing,
+                        &loc,
+                        format!("signal block '{}' (table) needs '{key}'", b.name),
+                    )),
                 }
             };
             let x = nums("x")?;
@@ -1598,14 +1698,22 @@ fn build_block(
                 return Err(err(
                     ErrorKind::Type,
                     &loc,
-                    format!("signal '{}': x and y must be non-empty and of equal length ({} vs {})", b.name, x.len(), y.len()),
+                    format!(
+                        "signal '{}': x and y must be non-empty and of equal length ({} vs {})",
+                        b.name,
+                        x.len(),
+                        y.len()
+                    ),
                 ));
             }
             if x.windows(2).any(|w| w[1] <= w[0]) {
                 return Err(err(
                     ErrorKind::NonPhysical,
                     &loc,
-                    format!("signal '{}': the x values of a table must be strictly increasing", b.name),
+                    format!(
+                        "signal '{}': the x values of a table must be strictly increasing",
+                        b.name
+                    ),
                 ));
             }
             let arg = match get("input") {
@@ -1619,11 +1727,18 @@ fn build_block(
         other => return unreachable_block(other),
     }
     for (s, x0, d) in state_defs {
-        if ctx.model.pool.depends_on(x0, |v| !matches!(v, Var::Param(_))) {
+        if ctx
+            .model
+            .pool
+            .depends_on(x0, |v| !matches!(v, Var::Param(_)))
+        {
             return Err(err(
                 ErrorKind::Expression,
                 &loc,
-                format!("signal '{}': initial values may only depend on parameters", b.name),
+                format!(
+                    "signal '{}': initial values may only depend on parameters",
+                    b.name
+                ),
             ));
         }
         ctx.model.block_states.push(BlockState {

@@ -183,7 +183,12 @@ impl ModelSpec {
     }
 
     /// Add an element with its fields.
-    pub fn element(&mut self, name: &str, type_name: &str, fields: &[(&str, Spanned)]) -> &mut Self {
+    pub fn element(
+        &mut self,
+        name: &str,
+        type_name: &str,
+        fields: &[(&str, Spanned)],
+    ) -> &mut Self {
         self.elements.push(item(name, type_name, fields));
         self
     }

@@ -43,14 +43,22 @@ impl<'s> Reader<'s> {
             DeValue::Integer(i) => {
                 let s = i.as_str().replace('_', "");
                 let n = i64::from_str_radix(&s, i.radix()).map_err(|_| {
-                    self.err(ErrorKind::Type, span.start, format!("{what}: integer out of range"))
+                    self.err(
+                        ErrorKind::Type,
+                        span.start,
+                        format!("{what}: integer out of range"),
+                    )
                 })?;
                 Value::Number(n as f64)
             }
             DeValue::Float(f) => {
                 let s = f.as_str().replace('_', "");
                 let x: f64 = s.parse().map_err(|_| {
-                    self.err(ErrorKind::Type, span.start, format!("{what}: bad number '{s}'"))
+                    self.err(
+                        ErrorKind::Type,
+                        span.start,
+                        format!("{what}: bad number '{s}'"),
+                    )
                 })?;
                 if !x.is_finite() {
                     return Err(self.err(
