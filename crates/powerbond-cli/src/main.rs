@@ -7,7 +7,7 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use powerbond::compile::{compile, CompileOptions, System};
 use powerbond::graph::Model;
-use powerbond::solve::{solve, Method, SolverOptions};
+use powerbond::solve::{Method, SolverOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -299,29 +299,16 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         wall_clock_limit: a.wall_clock_limit.map(std::time::Duration::from_secs_f64),
         ..SolverOptions::default()
     };
-    let x0 = sys.x0().to_vec();
-    let solution = solve(&sys, &x0, &opts);
+    let result = powerbond::sim::simulate(&sys, &opts);
     // Write what was computed, even after a failure.
-    let mut text = String::new();
-    text.push_str("time");
-    for n in sys.output_names() {
-        text.push(',');
-        text.push_str(n);
-    }
-    text.push('\n');
-    let mut row = vec![0.0; sys.output_names().len()];
-    for (t, x) in solution.t.iter().zip(&solution.x) {
-        sys.outputs(*t, x, &mut row);
-        text.push_str(&format!("{t}"));
-        for v in &row {
-            text.push_str(&format!(",{v}"));
-        }
-        text.push('\n');
-    }
     match &a.out {
-        Some(p) => std::fs::write(p, &text).with_context(|| format!("writing {}", p.display()))?,
-        None => std::io::stdout().lock().write_all(text.as_bytes())?,
+        Some(p) => {
+            let mut f = std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?;
+            result.write_csv(&mut f).with_context(|| format!("writing {}", p.display()))?;
+        }
+        None => result.write_csv(&mut std::io::stdout().lock())?,
     }
+    let solution = result;
     if a.stats {
         let s = &solution.stats;
         eprintln!(

@@ -11,4 +11,5 @@ pub mod components;
 pub mod expr;
 pub mod graph;
 pub mod model;
+pub mod sim;
 pub mod units;
