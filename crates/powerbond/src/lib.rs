@@ -5,4 +5,5 @@
 //! (causal strokes) → `compile` (state equations in the `expr` IR) → `solve`
 //! (trajectories).
 
+pub mod solve;
 pub mod units;

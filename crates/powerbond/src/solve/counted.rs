@@ -1,0 +1,135 @@
+//! A counting, caching view of an [`OdeSystem`] shared by all steppers.
+
+use std::cell::{Cell, RefCell};
+
+use super::OdeSystem;
+
+/// Wraps the model: counts rhs/Jacobian calls, remembers the first non-finite rhs output, and
+/// caches the last Jacobian so repeated Jacobian-vector products at the same `(t, x)` (how
+/// `diffsol` assembles its matrix) cost one model Jacobian.
+pub(crate) struct Counted<'a> {
+    pub sys: &'a dyn OdeSystem,
+    pub n: usize,
+    pub pattern: Vec<(usize, usize)>,
+    pub rhs_evals: Cell<usize>,
+    pub jac_evals: Cell<usize>,
+    /// First (t, index) at which rhs or the Jacobian returned a non-finite value since the
+    /// last [`Counted::take_nonfinite`].
+    nonfinite: Cell<Option<(f64, usize)>>,
+    cache: RefCell<JacCache>,
+}
+
+struct JacCache {
+    valid: bool,
+    t: f64,
+    x: Vec<f64>,
+    values: Vec<f64>,
+}
+
+impl<'a> Counted<'a> {
+    pub fn new(sys: &'a dyn OdeSystem, pattern: Vec<(usize, usize)>) -> Self {
+        let n = sys.n_states();
+        let nnz = pattern.len();
+        Counted {
+            sys,
+            n,
+            pattern,
+            rhs_evals: Cell::new(0),
+            jac_evals: Cell::new(0),
+            nonfinite: Cell::new(None),
+            cache: RefCell::new(JacCache {
+                valid: false,
+                t: 0.0,
+                x: vec![0.0; n],
+                values: vec![0.0; nnz],
+            }),
+        }
+    }
+
+    pub fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        self.rhs_evals.set(self.rhs_evals.get() + 1);
+        self.sys.rhs(t, x, dx);
+        if self.nonfinite.get().is_none() && x.iter().all(|v| v.is_finite()) {
+            if let Some(i) = dx.iter().position(|v| !v.is_finite()) {
+                self.nonfinite.set(Some((t, i)));
+            }
+        }
+    }
+
+    pub fn take_nonfinite(&self) -> Option<(f64, usize)> {
+        self.nonfinite.take()
+    }
+
+    /// Jacobian values at (t, x), evaluated once per distinct point.
+    pub fn with_jacobian<R>(&self, t: f64, x: &[f64], f: impl FnOnce(&[f64]) -> R) -> R {
+        let mut c = self.cache.borrow_mut();
+        let same = c.valid
+            && c.t.to_bits() == t.to_bits()
+            && c.x.iter().zip(x).all(|(a, b)| a.to_bits() == b.to_bits());
+        if !same {
+            self.jac_evals.set(self.jac_evals.get() + 1);
+            c.values.iter_mut().for_each(|v| *v = 0.0);
+            self.sys.jacobian(t, x, &mut c.values);
+            c.t = t;
+            c.x.copy_from_slice(x);
+            c.valid = true;
+            if self.nonfinite.get().is_none() && x.iter().all(|v| v.is_finite()) {
+                if let Some(k) = c.values.iter().position(|v| !v.is_finite()) {
+                    self.nonfinite.set(Some((t, self.pattern[k].0)));
+                }
+            }
+        }
+        f(&c.values)
+    }
+
+    /// y = J(t, x) v.
+    pub fn jvp(&self, t: f64, x: &[f64], v: &[f64], y: &mut [f64]) {
+        let pattern = &self.pattern;
+        self.with_jacobian(t, x, |vals| {
+            y.iter_mut().for_each(|e| *e = 0.0);
+            for (k, &(r, c)) in pattern.iter().enumerate() {
+                y[r] += vals[k] * v[c];
+            }
+        });
+    }
+}
+
+/// Spectral-radius estimate of df/dx at (t, x): 30 power iterations, the largest growth
+/// factor seen in the last 10 (robust to complex pairs, where the ratio oscillates).
+pub(crate) fn spectral_radius(sys: &dyn OdeSystem, t: f64, x: &[f64]) -> f64 {
+    let n = sys.n_states();
+    if n == 0 {
+        return 0.0;
+    }
+    let pattern = sys.jacobian_pattern();
+    let mut vals = vec![0.0; pattern.len()];
+    sys.jacobian(t, x, &mut vals);
+    if vals.iter().any(|v| !v.is_finite()) {
+        return f64::INFINITY;
+    }
+    let mut v: Vec<f64> = (0..n)
+        .map(|i| 1.0 + 0.37 * ((i as f64) * 1.3).sin())
+        .collect();
+    let mut w = vec![0.0; n];
+    let norm = |a: &[f64]| a.iter().map(|e| e * e).sum::<f64>().sqrt();
+    let mut est: f64 = 0.0;
+    for it in 0..30 {
+        let nv = norm(&v);
+        if nv == 0.0 || !nv.is_finite() {
+            break;
+        }
+        v.iter_mut().for_each(|e| *e /= nv);
+        w.iter_mut().for_each(|e| *e = 0.0);
+        for (k, &(r, c)) in pattern.iter().enumerate() {
+            if r < n && c < n {
+                w[r] += vals[k] * v[c];
+            }
+        }
+        let g = norm(&w);
+        if it >= 20 {
+            est = est.max(g);
+        }
+        std::mem::swap(&mut v, &mut w);
+    }
+    est
+}

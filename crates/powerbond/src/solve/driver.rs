@@ -1,0 +1,377 @@
+//! The method-independent driver: output grid, root events, time events, limits.
+//!
+//! A solve is a sequence of *segments*. Each segment starts a fresh integrator (a
+//! [`Stepper`]) at `(t, x)` and ends at `t_end` (done), at a time event or just past a
+//! located root (restart), or with an error.
+
+use std::time::Instant;
+
+use super::counted::Counted;
+use super::{ds, fixed, Method, OdeSystem, Solution, SolveError, SolverOptions, MAX_EVENT_BURST};
+
+/// One integrator instance, stepping forward from where it was started.
+pub(crate) trait Stepper {
+    /// Time of the last accepted step.
+    fn t(&self) -> f64;
+    /// State at [`Stepper::t`].
+    fn x(&self, out: &mut [f64]);
+    /// Take one accepted step that does not go past `stop`; returns `true` when the step
+    /// landed exactly on `stop`.
+    fn step(&mut self, stop: f64) -> Result<bool, SolveError>;
+    /// Dense output within the last step.
+    fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<(), SolveError>;
+    /// (accepted steps, rejected steps, LU factorizations) since this stepper started.
+    fn work(&self) -> (usize, usize, usize);
+}
+
+pub(crate) enum SegEnd {
+    Done,
+    Restart,
+}
+
+/// Everything that survives a restart.
+pub(crate) struct Ctx<'c, 's> {
+    pub c: &'c Counted<'s>,
+    pub opts: &'c SolverOptions,
+    pub t: f64,
+    pub x: Vec<f64>,
+    nr: usize,
+    /// Output grid: points k = 0..=k_last are `t0 + k dt_out`, then `t_end`.
+    k_next: usize,
+    k_last: usize,
+    time_events: Vec<f64>,
+    te_next: usize,
+    armed: Vec<bool>,
+    gmax: Vec<f64>,
+    burst: usize,
+    last_event: f64,
+    steps: usize,
+    rejected: usize,
+    lu: usize,
+    started: Instant,
+    // scratch
+    g_prev: Vec<f64>,
+    g_new: Vec<f64>,
+    g_tmp: Vec<f64>,
+    x_tmp: Vec<f64>,
+}
+
+pub(crate) fn run(
+    sys: &dyn OdeSystem,
+    pattern: Vec<(usize, usize)>,
+    x0: &[f64],
+    opts: &SolverOptions,
+    method: Method,
+    sol: &mut Solution,
+) {
+    let c = Counted::new(sys, pattern);
+    let n = c.n;
+    let nr = sys.n_roots();
+    let span = opts.t_end - opts.t0;
+    let mut k_last = (span / opts.dt_out).floor() as usize;
+    if opts.t0 + k_last as f64 * opts.dt_out >= opts.t_end - 1e-9 * opts.dt_out {
+        k_last = k_last.saturating_sub(1);
+    }
+    let mut time_events: Vec<f64> = sys
+        .time_events(opts.t0, opts.t_end)
+        .into_iter()
+        .filter(|te| te.is_finite() && *te > opts.t0 && *te < opts.t_end)
+        .collect();
+    time_events.sort_by(f64::total_cmp);
+    time_events.dedup();
+    let mut ctx = Ctx {
+        c: &c,
+        opts,
+        t: opts.t0,
+        x: x0.to_vec(),
+        nr,
+        k_next: 0,
+        k_last,
+        time_events,
+        te_next: 0,
+        armed: vec![true; nr],
+        gmax: vec![0.0; nr],
+        burst: 0,
+        last_event: f64::NEG_INFINITY,
+        steps: 0,
+        rejected: 0,
+        lu: 0,
+        started: Instant::now(),
+        g_prev: vec![0.0; nr],
+        g_new: vec![0.0; nr],
+        g_tmp: vec![0.0; nr],
+        x_tmp: vec![0.0; n],
+    };
+    // output at t0
+    sol.t.push(opts.t0);
+    sol.x.push(x0.to_vec());
+    ctx.k_next = 1;
+    if nr > 0 {
+        sys.roots(opts.t0, x0, &mut ctx.g_prev);
+        for i in 0..nr {
+            ctx.gmax[i] = ctx.g_prev[i].abs();
+        }
+    }
+    let result = loop {
+        let seg = match method {
+            Method::FixedStep { scheme, h } => fixed::segment(&mut ctx, sol, scheme, h),
+            m => ds::segment(&mut ctx, sol, m),
+        };
+        match seg {
+            Ok(SegEnd::Done) => break Ok(()),
+            Ok(SegEnd::Restart) => continue,
+            Err(e) => break Err(e),
+        }
+    };
+    sol.stats.steps = ctx.steps;
+    sol.stats.rejected_steps = ctx.rejected;
+    sol.stats.lu_factorizations = ctx.lu;
+    sol.stats.rhs_evals = c.rhs_evals.get();
+    sol.stats.jac_evals = c.jac_evals.get();
+    sol.stats.events = sol.events.len();
+    if let Err(e) = result {
+        sol.error = Some(e);
+    }
+}
+
+impl Ctx<'_, '_> {
+    fn band(&self, i: usize) -> f64 {
+        1e-8 * self.gmax[i].max(1e-6)
+    }
+
+    fn next_stop(&self) -> f64 {
+        self.time_events
+            .get(self.te_next)
+            .copied()
+            .unwrap_or(self.opts.t_end)
+    }
+
+    fn out_time(&self, k: usize) -> Option<f64> {
+        if k <= self.k_last {
+            Some(self.opts.t0 + k as f64 * self.opts.dt_out)
+        } else if k == self.k_last + 1 {
+            Some(self.opts.t_end)
+        } else {
+            None
+        }
+    }
+
+    /// Emit the output points in (.., t_hi]; `x_hi` is the state at `t_hi`.
+    fn emit(
+        &mut self,
+        st: &dyn Stepper,
+        sol: &mut Solution,
+        t_hi: f64,
+        x_hi: &[f64],
+    ) -> Result<(), SolveError> {
+        while let Some(to) = self.out_time(self.k_next) {
+            if to > t_hi {
+                break;
+            }
+            if to == t_hi {
+                sol.x.push(x_hi.to_vec());
+            } else {
+                let mut v = vec![0.0; x_hi.len()];
+                st.interpolate(to, &mut v)?;
+                sol.x.push(v);
+            }
+            sol.t.push(to);
+            self.k_next += 1;
+        }
+        Ok(())
+    }
+
+    /// Root `i` on the interpolant at time `t`.
+    fn g_at(&mut self, st: &dyn Stepper, i: usize, t: f64) -> Result<f64, SolveError> {
+        st.interpolate(t, &mut self.x_tmp)?;
+        self.c.sys.roots(t, &self.x_tmp, &mut self.g_tmp);
+        Ok(self.g_tmp[i])
+    }
+
+    /// Illinois regula falsi on `[a, b]` with `ga != 0` and `gb` of the other sign (or zero);
+    /// returns the right end of the final bracket (a point where the sign has changed).
+    fn locate(
+        &mut self,
+        st: &dyn Stepper,
+        i: usize,
+        mut a: f64,
+        mut ga: f64,
+        mut b: f64,
+        mut gb: f64,
+    ) -> Result<f64, SolveError> {
+        let tol = 1e-12 * a.abs().max(b.abs()).max(b - a).max(f64::MIN_POSITIVE);
+        let mut side = 0i8;
+        for it in 0..300 {
+            if b - a <= tol {
+                break;
+            }
+            let mut m = b - gb * (b - a) / (gb - ga);
+            if !(m > a && m < b) || it % 6 == 5 {
+                m = 0.5 * (a + b);
+            }
+            // keep a minimum progress so the bracket always shrinks
+            let w = 0.25 * tol;
+            m = m.clamp(a + w, b - w);
+            if !(m > a && m < b) {
+                break;
+            }
+            let gm = self.g_at(st, i, m)?;
+            if !gm.is_finite() {
+                return Err(SolveError::NonFinite { t: m, index: 0 });
+            }
+            if gm == 0.0 || (gm > 0.0) != (ga > 0.0) {
+                b = m;
+                gb = gm;
+                if side == -1 {
+                    ga *= 0.5;
+                }
+                side = -1;
+            } else {
+                a = m;
+                ga = gm;
+                if side == 1 {
+                    gb *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        Ok(b)
+    }
+
+    /// Run one segment with a freshly started stepper (at `self.t`, `self.x`).
+    pub fn drive(
+        &mut self,
+        st: &mut dyn Stepper,
+        sol: &mut Solution,
+    ) -> Result<SegEnd, SolveError> {
+        let n = self.x.len();
+        let nr = self.nr;
+        let mut x_new = vec![0.0; n];
+        let (steps0, rej0, lu0) = (self.steps, self.rejected, self.lu);
+        if nr > 0 {
+            self.c.sys.roots(self.t, &self.x, &mut self.g_prev);
+            for i in 0..nr {
+                if self.g_prev[i] == 0.0 {
+                    self.armed[i] = false;
+                } else if !self.armed[i] && self.g_prev[i].abs() > self.band(i) {
+                    self.armed[i] = true;
+                }
+            }
+        }
+        loop {
+            let t_prev = st.t();
+            let stop = self.next_stop();
+            let step_result = st.step(stop);
+            let (s, r, l) = st.work();
+            self.steps = steps0 + s;
+            self.rejected = rej0 + r;
+            self.lu = lu0 + l;
+            let reached = step_result?;
+            let t_new = st.t();
+            st.x(&mut x_new);
+            if let Some(index) = x_new.iter().position(|v| !v.is_finite()) {
+                return Err(SolveError::NonFinite { t: t_new, index });
+            }
+            self.c.take_nonfinite();
+            if t_new <= t_prev {
+                return Err(SolveError::StepSizeTooSmall {
+                    t: t_new,
+                    h: t_new - t_prev,
+                });
+            }
+            // root events
+            if nr > 0 {
+                self.c.sys.roots(t_new, &x_new, &mut self.g_new);
+                let mut first: Option<(f64, usize)> = None;
+                for i in 0..nr {
+                    let (gp, gn) = (self.g_prev[i], self.g_new[i]);
+                    if !gn.is_finite() {
+                        return Err(SolveError::NonFinite { t: t_new, index: i });
+                    }
+                    if self.armed[i] && gp != 0.0 && (gn == 0.0 || (gn > 0.0) != (gp > 0.0)) {
+                        let te = self.locate(st, i, t_prev, gp, t_new, gn)?;
+                        if first.is_none_or(|(t0, _)| te < t0) {
+                            first = Some((te, i));
+                        }
+                    }
+                }
+                if let Some((te, i)) = first {
+                    let mut xe = vec![0.0; n];
+                    if te == t_new {
+                        xe.copy_from_slice(&x_new);
+                    } else {
+                        st.interpolate(te, &mut xe)?;
+                    }
+                    self.emit(st, sol, te, &xe)?;
+                    sol.events.push((te, i));
+                    let span = self.opts.t_end - self.opts.t0;
+                    if te - self.last_event < 1e-6 * span {
+                        self.burst += 1;
+                    } else {
+                        self.burst = 1;
+                    }
+                    self.last_event = te;
+                    if self.burst > MAX_EVENT_BURST {
+                        return Err(SolveError::Chattering {
+                            t: te,
+                            root: i,
+                            count: self.burst,
+                        });
+                    }
+                    self.armed[i] = false;
+                    self.t = te;
+                    self.x = xe;
+                    if te >= self.opts.t_end {
+                        return Ok(SegEnd::Done);
+                    }
+                    if te >= stop {
+                        self.te_next += 1;
+                    }
+                    self.check_limits(te)?;
+                    return Ok(SegEnd::Restart);
+                }
+                for i in 0..nr {
+                    self.gmax[i] = self.gmax[i].max(self.g_new[i].abs());
+                    if !self.armed[i] && self.g_new[i].abs() > self.band(i) {
+                        self.armed[i] = true;
+                    }
+                }
+                std::mem::swap(&mut self.g_prev, &mut self.g_new);
+            }
+            self.emit(st, sol, t_new, &x_new)?;
+            if reached || t_new >= stop {
+                self.t = stop;
+                self.x.copy_from_slice(&x_new);
+                if stop >= self.opts.t_end {
+                    return Ok(SegEnd::Done);
+                }
+                self.te_next += 1;
+                self.check_limits(stop)?;
+                return Ok(SegEnd::Restart);
+            }
+            self.check_limits(t_new)?;
+        }
+    }
+
+    fn check_limits(&self, t: f64) -> Result<(), SolveError> {
+        if self.steps >= self.opts.max_steps {
+            return Err(SolveError::MaxSteps {
+                t,
+                steps: self.steps,
+            });
+        }
+        if let Some(limit) = self.opts.wall_clock_limit {
+            if self.started.elapsed() > limit {
+                return Err(SolveError::WallClockLimit { t, limit });
+            }
+        }
+        Ok(())
+    }
+
+    /// Map a failure of the integrator library, preferring a non-finite rhs as the cause.
+    pub fn nonfinite_cause(&self) -> Option<SolveError> {
+        self.c
+            .take_nonfinite()
+            .map(|(t, index)| SolveError::NonFinite { t, index })
+    }
+}
