@@ -2,8 +2,8 @@
 //!
 //! The data flow, one module per stage:
 //! [`model`] (file → validated [`graph::Model`]) → [`causality`] (causal strokes) →
-//! [`compile`] (state equations in the [`expr`] IR, exact Jacobian) → `solve`
-//! (trajectories).
+//! [`compile`] (state equations in the [`expr`] IR, exact Jacobian) → [`solve`]
+//! (trajectories) → [`sim`] (outputs, CSV).
 
 pub mod causality;
 pub mod compile;
@@ -12,4 +12,5 @@ pub mod expr;
 pub mod graph;
 pub mod model;
 pub mod sim;
+pub mod solve;
 pub mod units;
