@@ -303,8 +303,11 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
     // Write what was computed, even after a failure.
     match &a.out {
         Some(p) => {
-            let mut f = std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?;
-            result.write_csv(&mut f).with_context(|| format!("writing {}", p.display()))?;
+            let mut f =
+                std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?;
+            result
+                .write_csv(&mut f)
+                .with_context(|| format!("writing {}", p.display()))?;
         }
         None => result.write_csv(&mut std::io::stdout().lock())?,
     }

@@ -95,7 +95,11 @@ fn rc_driven_by_a_constant_and_a_sine_flow_source() {
     let r = run(&sys, &opts(Method::Bdf, 5.0, 0.01, 1e-10, 1e-12));
     let want = 1.4 * (-5.0f64).exp() + (10.0f64.sin() - 2.0 * 10.0f64.cos()) / 5.0;
     let rel = (r.last("q").unwrap() / want - 1.0).abs();
-    assert!(rel < 1e-6, "f = sin 2t: q(5) = {} want {want}, rel {rel}", r.last("q").unwrap());
+    assert!(
+        rel < 1e-6,
+        "f = sin 2t: q(5) = {} want {want}, rel {rel}",
+        r.last("q").unwrap()
+    );
 }
 
 #[test]
@@ -123,7 +127,7 @@ fn series_and_parallel_rlc() {
 #[test]
 fn mass_spring_damper_step_response() {
     let sys = system("mass_spring_damper.toml", false);
-    let (m, k, b, f, t0) = (2.0, 200.0, 4.0, 10.0, 0.5);
+    let (m, k, b, f, t0): (f64, f64, f64, f64, f64) = (2.0, 200.0, 4.0, 10.0, 0.5);
     let wn = (k / m as f64).sqrt();
     let zeta = b / (2.0 * (k * m as f64).sqrt());
     let wd = wn * (1.0 - zeta * zeta).sqrt();
@@ -157,7 +161,13 @@ fn undamped_oscillator_keeps_its_energy_for_100_periods() {
     let period = 2.0 * PI * (2.0f64 / 200.0).sqrt();
     let r = run(
         &sys,
-        &opts(Method::Explicit, 100.0 * period, period / 50.0, 1e-12, 1e-14),
+        &opts(
+            Method::Explicit,
+            100.0 * period,
+            period / 50.0,
+            1e-12,
+            1e-14,
+        ),
     );
     let e = r.column("E_stored").unwrap();
     let e0 = 0.5 * 200.0 * 0.01 * 0.01;
@@ -267,7 +277,7 @@ fn hydraulic_cylinder_steady_state_and_natural_frequency() {
 #[test]
 fn tank_drains_with_sqrt_h_falling_linearly() {
     let sys = system("tank_orifice.toml", false);
-    let (area, rho, g, h0, k) = (0.5, 1000.0, 9.81, 2.0, 2e-4);
+    let (area, rho, g, h0, k): (f64, f64, f64, f64, f64) = (0.5, 1000.0, 9.81, 2.0, 2e-4);
     let rate = k * (rho * g as f64).sqrt() / (2.0 * area);
     let t_empty = h0.sqrt() / rate;
     let r = run(&sys, &opts(Method::Bdf, 100.0, 0.1, 1e-10, 1e-12));

@@ -1599,23 +1599,24 @@ fn build_block(
         }
         "sine" => {
             let a = opt(ctx, "amplitude", 1.0)?;
-            let w =
-                match (get("omega"), get("frequency")) {
-                    (Some(v), None) => ctx.expr(&v, &[], None, &what("omega"))?,
-                    (None, Some(v)) => {
-                        let f = ctx.expr(&v, &[], None, &what("frequency"))?;
-                        let tp = ctx.model.pool.c(2.0 * std::f64::consts::PI);
-                        ctx.model.pool.mul(tp, f)
-                    }
-                    _ => return Err(err(
+            let w = match (get("omega"), get("frequency")) {
+                (Some(v), None) => ctx.expr(&v, &[], None, &what("omega"))?,
+                (None, Some(v)) => {
+                    let f = ctx.expr(&v, &[], None, &what("frequency"))?;
+                    let tp = ctx.model.pool.c(2.0 * std::f64::consts::PI);
+                    ctx.model.pool.mul(tp, f)
+                }
+                _ => {
+                    return Err(err(
                         ErrorKind::Missing,
                         &loc,
                         format!(
                             "signal block '{}' (sine) needs one of frequency (Hz), omega (rad/s)",
                             b.name
                         ),
-                    )),
-                };
+                    ))
+                }
+            };
             let ph = opt(ctx, "phase", 0.0)?;
             let off = opt(ctx, "offset", 0.0)?;
             let pool = &mut ctx.model.pool;
