@@ -125,8 +125,14 @@ fn load(file: &Path) -> Result<Model, Failure> {
 }
 
 fn compile_model(model: &Model, energy: bool) -> Result<System, Failure> {
-    compile(model, &CompileOptions { energy })
-        .map_err(|e| bad_input(anyhow::anyhow!("{}: {e}", model_place(model))))
+    compile(
+        model,
+        &CompileOptions {
+            energy,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| bad_input(anyhow::anyhow!("{}: {e}", model_place(model))))
 }
 
 fn model_place(model: &Model) -> String {

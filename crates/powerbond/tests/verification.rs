@@ -14,7 +14,14 @@ fn example(name: &str) -> PathBuf {
 
 fn system(name: &str, energy: bool) -> System {
     let model = powerbond::model::load(&example(name)).unwrap_or_else(|e| panic!("{e}"));
-    compile(&model, &CompileOptions { energy }).unwrap_or_else(|e| panic!("{name}: {e}"))
+    compile(
+        &model,
+        &CompileOptions {
+            energy,
+            ..Default::default()
+        },
+    )
+    .unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 fn opts(method: Method, t_end: f64, dt_out: f64, rtol: f64, atol: f64) -> SolverOptions {
@@ -306,7 +313,14 @@ fn conservative_graph_keeps_stored_energy_and_balance_closes() {
     spec.element("C1", "C", &[("C", "C".into()), ("q0", 0.3.into())]);
     spec.bond("J", "L1").bond("J", "C1");
     let model = powerbond::model::build(&spec).unwrap();
-    let sys = compile(&model, &CompileOptions { energy: true }).unwrap();
+    let sys = compile(
+        &model,
+        &CompileOptions {
+            energy: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let r = run(&sys, &opts(Method::Explicit, 50.0, 0.05, 1e-12, 1e-14));
     let e = r.column("E_stored").unwrap();
     let e0 = 1.0 / (2.0 * 0.5) + 0.3 * 0.3 / (2.0 * 2.0);

@@ -18,7 +18,6 @@ pub use system::{CausalReport, EnergyColumns, LoopInfo, StrokeInfo, System};
 use crate::causality::{self, CausalBond, CausalNode, EffortSetter, NodeKind, RPreference};
 use crate::expr::{Pool, Var, E};
 use crate::graph::{ElementKind, Model, RLaw, StorageLaw, SymId, SymbolKind};
-use std::collections::HashMap;
 
 /// What can go wrong turning a valid model into equations.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -41,6 +40,14 @@ pub enum CompileError {
         unknowns: Vec<String>,
         /// Elements on the loop.
         elements: Vec<String>,
+    },
+    /// An input name (for linearisation) that is no source, signal or parameter.
+    #[error("unknown input '{name}': an input is a source element (Se, Sf), a signal block or a parameter; the model has {known}")]
+    UnknownInput {
+        /// The name given.
+        name: String,
+        /// What the model has.
+        known: String,
     },
     /// A linear loop whose matrix is singular.
     #[error("the algebraic loop through {} is singular (its equations do not determine {})", elements.join(", "), unknowns.join(", "))]
@@ -67,6 +74,9 @@ pub struct CompileOptions {
     /// Add the energy columns (stored energy, power in, power dissipated, their
     /// integrals and the balance residual) as outputs, and two quadrature states.
     pub energy: bool,
+    /// Inputs for linearisation: names of source elements (their effort or flow gets an
+    /// additive input u_k), signal blocks (their output gets u_k) or parameters.
+    pub inputs: Vec<String>,
 }
 
 /// Compile a model into a [`System`].
@@ -175,7 +185,6 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                         name,
                         initial,
                         deriv,
-                        element: Some(el),
                     });
                 } else {
                     // Derivative causality: only linear storage with a parameter-only value.
@@ -357,11 +366,55 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
             name,
             initial: bs.initial,
             deriv: bs.deriv,
-            element: None,
         });
     }
     for du in &deriv_unknowns {
         defs[du.sym as usize] = None; // an unknown, solved below
+    }
+    // Linearisation inputs.
+    let mut input_vars = Vec::new();
+    for (k, name) in opts.inputs.iter().enumerate() {
+        let u = pool.var(Var::Input(k as u32));
+        pool.set_name(Var::Input(k as u32), format!("u_{name}"));
+        let target = if let Some(el) = model.element_index(name) {
+            let e = &model.elements[el];
+            let (b, _) = model.bonds_of(el)[0];
+            match e.kind {
+                ElementKind::Se(_) => Some(model.bonds[b].e),
+                ElementKind::Sf(_) => Some(model.bonds[b].f),
+                _ => None,
+            }
+        } else {
+            model
+                .signals
+                .iter()
+                .find(|s| s.block == *name)
+                .map(|s| s.sym)
+        };
+        if let Some(sym) = target {
+            let d = defs[sym as usize]
+                .ok_or_else(|| CompileError::Internal(format!("input {name} has no definition")))?;
+            defs[sym as usize] = Some(pool.add(d, u));
+            input_vars.push((name.clone(), Var::Input(k as u32)));
+        } else if let Some(i) = model.param_index(name) {
+            input_vars.push((name.clone(), Var::Param(i as u32)));
+        } else {
+            let mut known: Vec<String> = model
+                .elements
+                .iter()
+                .filter(|e| matches!(e.kind, ElementKind::Se(_) | ElementKind::Sf(_)))
+                .map(|e| e.name.clone())
+                .collect();
+            known.extend(model.signals.iter().map(|s| s.block.clone()));
+            return Err(CompileError::UnknownInput {
+                name: name.clone(),
+                known: if known.is_empty() {
+                    "no sources or signals (parameters are inputs too)".into()
+                } else {
+                    format!("sources and signals {}", known.join(", "))
+                },
+            });
+        }
     }
     // Every symbol must now have a definition, except derivative unknowns.
     for (k, d) in defs.iter().enumerate() {
@@ -376,7 +429,9 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
     let mut res = resolve::Resolver::new(model, &mut pool, defs, &deriv_unknowns);
     res.run()?;
     let resolved = res.finish(&states, &deriv_unknowns)?;
-    system::build(model, pool, &caus, states, resolved, &deriv_unknowns, opts)
+    let mut sys = system::build(model, pool, &caus, states, resolved, &deriv_unknowns, opts)?;
+    sys.input_vars = input_vars;
+    Ok(sys)
 }
 
 /// An implicit definition: the symbol is an unknown of a 1x1 loop with this residual.
@@ -393,7 +448,6 @@ pub(crate) struct StateDef {
     pub initial: E,
     /// Derivative in terms of symbols.
     pub deriv: E,
-    pub element: Option<usize>,
 }
 
 /// The unknown output of a storage element in derivative causality.
@@ -430,6 +484,3 @@ pub(crate) fn elements_of_symbol(model: &Model, s: SymId) -> Vec<String> {
         SymbolKind::BlockState(_) => vec![],
     }
 }
-
-/// Map from symbol to its resolved expression.
-pub(crate) type Resolved = HashMap<SymId, E>;

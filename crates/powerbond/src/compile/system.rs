@@ -89,19 +89,17 @@ pub struct System {
     derived: Vec<Option<E>>,
     rhs: Vec<E>,
     jac_pattern: Vec<(usize, usize)>,
-    jac: Vec<E>,
     output_names: Vec<String>,
     outputs: Vec<E>,
     roots: Vec<E>,
     time_event_exprs: Vec<E>,
     /// Energy columns, when compiled with energy.
     pub energy: Option<EnergyColumns>,
-    stored_energy: E,
     /// What causality decided.
     pub report: CausalReport,
     tapes: RefCell<Tapes>,
-    /// The defining expressions of the named symbols (for `equations`).
-    pub(crate) symbol_exprs: Vec<(String, E)>,
+    /// Linearisation inputs: name and the variable to differentiate by.
+    pub(crate) input_vars: Vec<(String, Var)>,
 }
 
 impl std::fmt::Debug for System {
@@ -246,7 +244,6 @@ pub(crate) fn build(
                 name: name.into(),
                 initial: zero,
                 deriv: d,
-                element: None,
             });
             derivs.push(d);
         }
@@ -370,12 +367,6 @@ pub(crate) fn build(
     }
     let _ = RLaw::Linear;
 
-    // named symbols for the equations listing: bond variables of non-junction elements
-    let mut symbol_exprs = Vec::new();
-    for (k, s) in model.symbols.iter().enumerate() {
-        symbol_exprs.push((s.name.clone(), sym[k]));
-    }
-
     let params: Vec<f64> = model.params.iter().map(|p| p.value).collect();
     let mut sys = System {
         name: model.name.clone(),
@@ -387,13 +378,11 @@ pub(crate) fn build(
         params,
         rhs: derivs,
         jac_pattern,
-        jac,
         output_names,
         outputs,
         roots,
         time_event_exprs,
         energy,
-        stored_energy,
         report,
         tapes: RefCell::new(Tapes {
             rhs: rhs_tape,
@@ -401,7 +390,7 @@ pub(crate) fn build(
             out: out_tape,
             roots: root_tape,
         }),
-        symbol_exprs,
+        input_vars: Vec::new(),
         pool,
     };
     sys.apply_params();
@@ -627,6 +616,41 @@ impl System {
     pub fn output_exprs(&self) -> &[E] {
         &self.outputs
     }
+
+    /// The linearisation inputs given at compile time: name and the variable
+    /// (`Var::Input(k)` for sources and signals, `Var::Param(i)` for parameters).
+    pub fn input_vars(&self) -> &[(String, Var)] {
+        &self.input_vars
+    }
+
+    /// Evaluate expressions of this system's pool at (t, x), inputs at 0 (slow path, for
+    /// analysis).
+    pub fn eval_exprs(&self, exprs: &[E], t: f64, x: &[f64]) -> Vec<f64> {
+        eval_in(&self.pool, &self.params, exprs, t, x)
+    }
+
+    /// Exact partial derivatives of `exprs` by each variable of `by`, evaluated at
+    /// (t, x) with inputs at 0: `result[k][i] = d exprs[i] / d by[k]`. Works on a copy of
+    /// the pool, so the system's tapes are unaffected.
+    pub fn derivatives(&self, exprs: &[E], by: &[Var], t: f64, x: &[f64]) -> Vec<Vec<f64>> {
+        let mut pool = self.pool.clone();
+        by.iter()
+            .map(|&v| {
+                let d = pool.diff_many(exprs, v);
+                eval_in(&pool, &self.params, &d, t, x)
+            })
+            .collect()
+    }
+}
+
+fn eval_in(pool: &Pool, params: &[f64], exprs: &[E], t: f64, x: &[f64]) -> Vec<f64> {
+    pool.eval_many(exprs, &|v| match v {
+        Var::Time => t,
+        Var::State(i) => x.get(i as usize).copied().unwrap_or(f64::NAN),
+        Var::Param(i) => params.get(i as usize).copied().unwrap_or(f64::NAN),
+        Var::Input(_) => 0.0,
+        Var::Unknown(_) => f64::NAN,
+    })
 }
 
 fn latex_name(s: &str) -> String {
