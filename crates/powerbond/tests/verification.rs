@@ -135,8 +135,8 @@ fn series_and_parallel_rlc() {
 fn mass_spring_damper_step_response() {
     let sys = system("mass_spring_damper.toml", false);
     let (m, k, b, f, t0): (f64, f64, f64, f64, f64) = (2.0, 200.0, 4.0, 10.0, 0.5);
-    let wn = (k / m as f64).sqrt();
-    let zeta = b / (2.0 * (k * m as f64).sqrt());
+    let wn = (k / m).sqrt();
+    let zeta = b / (2.0 * (k * m).sqrt());
     let wd = wn * (1.0 - zeta * zeta).sqrt();
     let exact = move |t: f64| {
         if t <= t0 {
@@ -285,7 +285,7 @@ fn hydraulic_cylinder_steady_state_and_natural_frequency() {
 fn tank_drains_with_sqrt_h_falling_linearly() {
     let sys = system("tank_orifice.toml", false);
     let (area, rho, g, h0, k): (f64, f64, f64, f64, f64) = (0.5, 1000.0, 9.81, 2.0, 2e-4);
-    let rate = k * (rho * g as f64).sqrt() / (2.0 * area);
+    let rate = k * (rho * g).sqrt() / (2.0 * area);
     let t_empty = h0.sqrt() / rate;
     let r = run(&sys, &opts(Method::Bdf, 100.0, 0.1, 1e-10, 1e-12));
     let h = r.column("h").unwrap();

@@ -445,17 +445,11 @@ fn tear(
                     *i = p + 1;
                     let w = adj[v][p];
                     match color[&w] {
-                        0 => {
-                            if !tears.contains(&w) {
-                                color.insert(w, 1);
-                                call.push((w, 0));
-                            }
+                        0 if !tears.contains(&w) => {
+                            color.insert(w, 1);
+                            call.push((w, 0));
                         }
-                        1 => {
-                            if !tears.contains(&w) {
-                                tears.push(w);
-                            }
-                        }
+                        1 if !tears.contains(&w) => tears.push(w),
                         _ => {}
                     }
                 }

@@ -152,7 +152,7 @@ impl Ctx {
                 &v.loc,
                 format!("{what}: expected a number or an expression"),
             )),
-            Value::Text(s) => match self.text_value(s, &v, locals, what)? {
+            Value::Text(s) => match self.text_value(s, v, locals, what)? {
                 TextValue::Quantity(q) => {
                     if let Some(exp) = expected {
                         if q.dim != exp && q.dim != Dimension::NONE {
@@ -352,6 +352,7 @@ impl Dsu {
 }
 
 /// Validate a model as written.
+#[allow(clippy::needless_range_loop)] // element index shared by several tables
 pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
     let mut spec = spec.clone();
     crate::components::expand_all(&mut spec)?;
