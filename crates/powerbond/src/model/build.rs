@@ -391,7 +391,7 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
                 format!("the name '{}' is used twice (first at {prev})", it.name),
             ));
         }
-        if !valid_name(&it.name) {
+        if !valid_name(&it.name, it.component.is_some()) {
             return Err(err(
                 ErrorKind::Syntax,
                 &floc(&it.loc),
@@ -405,7 +405,7 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
 
     // ---- parameters: names first (so they may refer to each other), then values
     for (i, p) in spec.params.iter().enumerate() {
-        if !valid_name(&p.name) {
+        if !valid_name(&p.name, p.component.is_some()) {
             return Err(err(
                 ErrorKind::Syntax,
                 &floc(&p.loc),
@@ -580,9 +580,14 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
     let mut raw_bonds = Vec::new();
     for (bi, b) in spec.bonds.iter().enumerate() {
         let end = |text: &str, loc: &Loc| -> Result<(usize, Option<usize>), ModelError> {
-            let (name, port) = match text.split_once('.') {
-                Some((n, p)) => (n.trim(), Some(p.trim())),
-                None => (text.trim(), None),
+            let text = text.trim();
+            let (name, port) = if el_index.contains_key(text) {
+                (text, None)
+            } else {
+                match text.rsplit_once('.') {
+                    Some((n, p)) => (n.trim(), Some(p.trim())),
+                    None => (text, None),
+                }
             };
             let Some(&el) = el_index.get(name) else {
                 let hint = if spec.blocks.iter().any(|x| x.name == name) {
@@ -1198,10 +1203,19 @@ fn is_block(spec: &ModelSpec, name: &str) -> bool {
     spec.blocks.iter().any(|b| b.name == name)
 }
 
-fn valid_name(s: &str) -> bool {
-    let mut c = s.chars();
-    matches!(c.next(), Some(ch) if ch.is_alphabetic() || ch == '_')
-        && s.chars().all(|ch| ch.is_alphanumeric() || ch == '_')
+/// Letters, digits and `_`, not starting with a digit; names made by components are
+/// such names joined by dots (`valve.K_V`).
+fn valid_name(s: &str, dotted: bool) -> bool {
+    let part = |p: &str| {
+        let mut c = p.chars();
+        matches!(c.next(), Some(ch) if ch.is_alphabetic() || ch == '_')
+            && p.chars().all(|ch| ch.is_alphanumeric() || ch == '_')
+    };
+    if dotted {
+        s.split('.').all(part)
+    } else {
+        part(s)
+    }
 }
 
 /// Substitute derived parameters in dependency order; report cycles.

@@ -85,6 +85,8 @@ pub struct ParamSpec {
     pub description: String,
     /// Where the name was written.
     pub loc: Loc,
+    /// Component instance this parameter belongs to (its name is then `instance.name`).
+    pub component: Option<String>,
 }
 
 /// An element, a signal block or a component instance.
@@ -178,7 +180,19 @@ impl ModelSpec {
             value: value.into(),
             description: String::new(),
             loc: Loc::default(),
+            component: None,
         });
+        self
+    }
+
+    /// Add a component instance with its fields.
+    pub fn component(
+        &mut self,
+        name: &str,
+        type_name: &str,
+        fields: &[(&str, Spanned)],
+    ) -> &mut Self {
+        self.components.push(item(name, type_name, fields));
         self
     }
 

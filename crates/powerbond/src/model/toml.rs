@@ -404,6 +404,7 @@ pub fn read_model_str(file: &str, text: &str) -> Result<ModelSpec, ModelError> {
                         value,
                         description,
                         loc: r.loc(pk.span().start),
+                        component: None,
                     });
                 }
             }
