@@ -176,7 +176,12 @@ fn run(cli: Cli) -> Result<(), Failure> {
             for l in sys.report.loops.iter().filter(|l| !l.derivative) {
                 writeln!(
                     o,
-                    "  algebraic loop solved exactly: {} (unknowns {})",
+                    "  algebraic loop {}: {} (unknowns {})",
+                    if l.newton {
+                        "solved by Newton at each evaluation"
+                    } else {
+                        "solved exactly"
+                    },
                     l.elements.join(", "),
                     l.unknowns.join(", ")
                 )?;
@@ -247,6 +252,8 @@ fn causality_text(sys: &System, steps: bool) -> String {
                 l.elements.join(", "),
                 if l.derivative {
                     "derivative causality, eliminated"
+                } else if l.newton {
+                    "nonlinear algebraic loop, solved by Newton"
                 } else {
                     "algebraic loop, solved exactly"
                 },

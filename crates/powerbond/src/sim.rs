@@ -93,12 +93,17 @@ pub fn simulate_from(sys: &System, x0: &[f64], opts: &SolverOptions) -> SimResul
         sys.outputs(*t, x, &mut out);
         rows.push(out.clone());
     }
+    // A nonlinear loop that stopped converging shows as a non-finite state: say so.
+    let error = match (sol.error, sys.loop_failure()) {
+        (Some(_), Some((t, msg))) => Some(SolveError::Integrator { t, msg }),
+        (e, _) => e,
+    };
     SimResult {
         names: sys.output_names().to_vec(),
         t: sol.t,
         rows,
         states: sol.x,
         stats: sol.stats,
-        error: sol.error,
+        error,
     }
 }

@@ -340,3 +340,64 @@ fn conservative_graph_keeps_stored_energy_and_balance_closes() {
         assert!(v.abs() < 1e-7, "balance residual {v}");
     }
 }
+
+#[test]
+fn nonlinear_loop_of_two_orifices_is_solved_by_newton() {
+    let sys = system("tank_two_orifices.toml", false);
+    assert!(
+        sys.report.loops.iter().any(|l| l.newton),
+        "{:?}",
+        sys.report.loops
+    );
+    let (area, rho, g, h0, k1, k2): (f64, f64, f64, f64, f64, f64) =
+        (0.5, 1000.0, 9.81, 2.0, 2e-4, 3e-4);
+    let keff = 1.0 / (1.0 / (k1 * k1) + 1.0 / (k2 * k2)).sqrt();
+    let rate = keff * (rho * g).sqrt() / (2.0 * area);
+    let t_empty = h0.sqrt() / rate;
+    for m in [Method::Bdf, Method::Esdirk, Method::Explicit] {
+        let r = run(&sys, &opts(m, 100.0, 0.1, 1e-10, 1e-12));
+        let h = r.column("h").unwrap();
+        for (&t, &hv) in r.t.iter().zip(&h) {
+            if t < t_empty - 2.0 {
+                let want = h0.sqrt() - rate * t;
+                assert!(
+                    (hv.sqrt() - want).abs() < 1e-6 * h0.sqrt(),
+                    "{m} t = {t}: sqrt h {} want {want}",
+                    hv.sqrt()
+                );
+            }
+        }
+        // the pressure between the orifices divides the drop as 1/K^2
+        let p_mid = r.column("p_mid").unwrap();
+        let p_tank = h[10] * rho * g;
+        let want = p_tank * (1.0 / (k2 * k2)) / (1.0 / (k1 * k1) + 1.0 / (k2 * k2));
+        assert!(
+            (p_mid[10] / want - 1.0).abs() < 1e-6,
+            "{} vs {want}",
+            p_mid[10]
+        );
+    }
+}
+
+#[test]
+fn nonlinear_loop_without_solution_reports_time_and_elements() {
+    // O2 always passes at least 0.01 - K2 m^3/s but O1 never more than K1: no solution.
+    let text = std::fs::read_to_string(example("tank_two_orifices.toml"))
+        .unwrap()
+        .replace(
+            "O1   = { type = \"R\", flow = \"K1 * sroot(e, dp_reg)\" }",
+            "O1   = { type = \"R\", flow = \"K1 * tanh(e)\" }",
+        )
+        .replace(
+            "O2   = { type = \"R\", flow = \"K2 * sroot(e, dp_reg)\" }",
+            "O2   = { type = \"R\", flow = \"0.01 + K2 * tanh(e)\" }",
+        );
+    assert!(text.contains("tanh"));
+    let model = powerbond::model::load_str("broken.toml", &text).unwrap();
+    let sys = compile(&model, &CompileOptions::default()).unwrap();
+    let r = simulate(&sys, &opts(Method::Bdf, 100.0, 0.1, 1e-8, 1e-10));
+    let err = r.error.expect("the run must fail").to_string();
+    assert!(err.contains("did not converge"), "{err}");
+    assert!(err.contains("O1") && err.contains("O2"), "{err}");
+    assert!(err.contains("t = "), "{err}");
+}

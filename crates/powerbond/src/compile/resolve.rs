@@ -13,6 +13,19 @@ pub(crate) struct Resolver<'a> {
     resolved: Vec<Option<E>>,
     is_deriv: Vec<bool>,
     loops: Vec<LoopInfo>,
+    newton: Vec<NewtonLoop>,
+}
+
+/// A nonlinear algebraic loop, solved by Newton at run time: residuals in the loop
+/// unknowns `Var::Loop(first..first + n)`.
+#[derive(Clone, Debug)]
+pub(crate) struct NewtonLoop {
+    /// Residuals (one per unknown), zero at the solution.
+    pub residuals: Vec<E>,
+    /// Names of the unknowns.
+    pub names: Vec<String>,
+    /// Elements on the loop.
+    pub elements: Vec<String>,
 }
 
 /// The result of resolution.
@@ -23,6 +36,8 @@ pub(crate) struct ResolvedModel {
     pub derivs: Vec<E>,
     /// Algebraic loops found and solved.
     pub loops: Vec<LoopInfo>,
+    /// Nonlinear loops left to Newton at run time.
+    pub newton: Vec<NewtonLoop>,
 }
 
 impl<'a> Resolver<'a> {
@@ -44,6 +59,7 @@ impl<'a> Resolver<'a> {
             resolved: vec![None; n],
             is_deriv,
             loops: Vec::new(),
+            newton: Vec::new(),
         }
     }
 
@@ -148,17 +164,38 @@ impl<'a> Resolver<'a> {
         elements.sort();
         elements.dedup();
         let names: Vec<String> = tears.iter().map(|&z| self.name(z)).collect();
-        let sol =
-            solve_linear(self.pool, &residuals, &unknowns, self.model).map_err(|e| match e {
-                LinErr::Nonlinear => CompileError::NonlinearLoop {
+        let mut newton = false;
+        let sol = match solve_linear(self.pool, &residuals, &unknowns, self.model) {
+            Ok(sol) => sol,
+            Err(LinErr::Nonlinear) => {
+                // Left to Newton at run time: the tears become loop unknowns.
+                newton = true;
+                let first: u32 = self.newton.iter().map(|l| l.residuals.len() as u32).sum();
+                let vars: Vec<E> = (0..unknowns.len() as u32)
+                    .map(|j| {
+                        let v = Var::Loop(first + j);
+                        self.pool.set_name(v, names[j as usize].clone());
+                        self.pool.var(v)
+                    })
+                    .collect();
+                let res = self.pool.subst(&residuals, &mut |_, v| match v {
+                    Var::Unknown(k) => unknowns.iter().position(|&u| u == k).map(|i| vars[i]),
+                    _ => None,
+                });
+                self.newton.push(NewtonLoop {
+                    residuals: res,
+                    names: names.clone(),
+                    elements: elements.clone(),
+                });
+                vars
+            }
+            Err(LinErr::Singular) => {
+                return Err(CompileError::SingularLoop {
                     unknowns: names.clone(),
                     elements: elements.clone(),
-                },
-                LinErr::Singular => CompileError::SingularLoop {
-                    unknowns: names.clone(),
-                    elements: elements.clone(),
-                },
-            })?;
+                })
+            }
+        };
         // Substitute the solution into the tears and every member.
         let roots: Vec<E> = comp
             .iter()
@@ -182,6 +219,7 @@ impl<'a> Resolver<'a> {
             unknowns: names,
             elements,
             derivative: false,
+            newton,
         });
         Ok(())
     }
@@ -247,13 +285,23 @@ impl<'a> Resolver<'a> {
             })?;
             let mut roots = derivs.clone();
             roots.extend_from_slice(&sym);
+            for l in &self.newton {
+                roots.extend_from_slice(&l.residuals);
+            }
             let out = self.pool.subst(&roots, &mut |_, v| match v {
                 Var::Unknown(k) => unknowns.iter().position(|&u| u == k).map(|i| sol[i]),
                 _ => None,
             });
             let n = derivs.len();
             derivs.copy_from_slice(&out[..n]);
-            sym.copy_from_slice(&out[n..]);
+            let ns = sym.len();
+            sym.copy_from_slice(&out[n..n + ns]);
+            let mut k = n + ns;
+            for l in self.newton.iter_mut() {
+                let m = l.residuals.len();
+                l.residuals.copy_from_slice(&out[k..k + m]);
+                k += m;
+            }
             self.loops.push(LoopInfo {
                 unknowns: deriv
                     .iter()
@@ -261,12 +309,14 @@ impl<'a> Resolver<'a> {
                     .collect(),
                 elements: names,
                 derivative: true,
+                newton: false,
             });
         }
         Ok(ResolvedModel {
             sym,
             derivs,
             loops: self.loops,
+            newton: self.newton,
         })
     }
 }

@@ -18,6 +18,8 @@ pub struct LoopInfo {
     pub elements: Vec<String>,
     /// True for the equations of storage elements in derivative causality.
     pub derivative: bool,
+    /// True when the loop is nonlinear and solved by Newton at each evaluation.
+    pub newton: bool,
 }
 
 /// The causal stroke of one bond.
@@ -74,6 +76,18 @@ struct Tapes {
     jac: Tape,
     out: Tape,
     roots: Tape,
+    loops: Option<super::newton::LoopSolver>,
+    out_buf: Vec<f64>,
+}
+
+impl Tapes {
+    /// Solve the nonlinear loops at (t, x); false when they did not converge.
+    fn solve_loops(&mut self, t: f64, x: &[f64]) -> bool {
+        match self.loops.as_mut() {
+            Some(l) => l.solve(t, x).is_ok(),
+            None => true,
+        }
+    }
 }
 
 /// A compiled model, ready to simulate.
@@ -152,6 +166,7 @@ pub(crate) fn build(
         sym,
         mut derivs,
         loops,
+        newton,
     } = resolved;
     let subst_syms = |pool: &mut Pool, e: E| -> E {
         pool.subst(&[e], &mut |_, v| match v {
@@ -296,6 +311,33 @@ pub(crate) fn build(
             }
         }
     }
+    // Nonlinear loops: the chain rule adds entries (rows fed by loop unknowns) x
+    // (states the loop residuals depend on).
+    let loop_solver = if newton.is_empty() {
+        None
+    } else {
+        let mut residuals = Vec::new();
+        let mut names = Vec::new();
+        let mut elements = Vec::new();
+        for l in &newton {
+            residuals.extend_from_slice(&l.residuals);
+            names.extend(l.names.iter().cloned());
+            elements.extend(l.elements.iter().cloned());
+        }
+        elements.sort();
+        elements.dedup();
+        let ls = super::newton::LoopSolver::new(&mut pool, &residuals, &derivs, n, names, elements)
+            .map_err(CompileError::Internal)?;
+        let zero = pool.c(0.0);
+        for i in ls.z_rows() {
+            for j in ls.x_columns() {
+                if !entries.iter().any(|&(a, b, _)| a == i && b == j) {
+                    entries.push((i, j, zero));
+                }
+            }
+        }
+        Some(ls)
+    };
     entries.sort_by_key(|&(i, j, _)| (j, i));
     let jac_pattern: Vec<(usize, usize)> = entries.iter().map(|&(i, j, _)| (i, j)).collect();
     let jac: Vec<E> = entries.iter().map(|&(_, _, e)| e).collect();
@@ -329,6 +371,7 @@ pub(crate) fn build(
     let mut out_all = outputs.clone();
     out_all.extend_from_slice(&time_event_exprs);
     out_all.push(stored_energy);
+    let n_out_all = out_all.len();
     let out_tape = Tape::new(&pool, &out_all).map_err(|e| CompileError::Internal(e.to_string()))?;
     let root_tape = Tape::new(&pool, &roots).map_err(|e| CompileError::Internal(e.to_string()))?;
 
@@ -389,6 +432,8 @@ pub(crate) fn build(
             jac: jac_tape,
             out: out_tape,
             roots: root_tape,
+            loops: loop_solver,
+            out_buf: vec![0.0; n_out_all],
         }),
         input_vars: Vec::new(),
         pool,
@@ -491,11 +536,31 @@ impl System {
         t.jac.set_params(&self.params);
         t.out.set_params(&self.params);
         t.roots.set_params(&self.params);
+        if let Some(l) = t.loops.as_mut() {
+            l.set_params(&self.params);
+        }
     }
 
     /// Right-hand side dx/dt at (t, x).
     pub fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        self.tapes.borrow_mut().rhs.eval(t, x, &[], dx);
+        let mut tp = self.tapes.borrow_mut();
+        if !tp.solve_loops(t, x) {
+            dx.iter_mut().for_each(|v| *v = f64::NAN);
+            return;
+        }
+        let tp = &mut *tp;
+        let z = tp.loops.as_ref().map(|l| l.z.as_slice()).unwrap_or(&[]);
+        tp.rhs.eval_with_loops(t, x, &[], z, dx);
+    }
+
+    /// Why the last evaluation failed, when a nonlinear algebraic loop did not converge:
+    /// (time, message).
+    pub fn loop_failure(&self) -> Option<(f64, String)> {
+        self.tapes
+            .borrow()
+            .loops
+            .as_ref()
+            .and_then(|l| l.failure.clone())
     }
 
     /// Structural non-zeros of the Jacobian, sorted by column then row.
@@ -505,7 +570,22 @@ impl System {
 
     /// Jacobian values at the pattern's entries.
     pub fn jacobian(&self, t: f64, x: &[f64], values: &mut [f64]) {
-        self.tapes.borrow_mut().jac.eval(t, x, &[], values);
+        let mut tp = self.tapes.borrow_mut();
+        if !tp.solve_loops(t, x) {
+            values.iter_mut().for_each(|v| *v = f64::NAN);
+            return;
+        }
+        let tp = &mut *tp;
+        match tp.loops.as_mut() {
+            None => tp.jac.eval(t, x, &[], values),
+            Some(l) => {
+                tp.jac.eval_with_loops(t, x, &[], &l.z, values);
+                let pat = &self.jac_pattern;
+                let position =
+                    |i: usize, j: usize| pat.binary_search_by_key(&(j, i), |&(r, c)| (c, r)).ok();
+                l.add_chain_rule(t, x, values, &position);
+            }
+        }
     }
 
     /// Number of switching functions (state events).
@@ -515,36 +595,48 @@ impl System {
 
     /// Switching functions at (t, x).
     pub fn roots(&self, t: f64, x: &[f64], g: &mut [f64]) {
-        self.tapes.borrow_mut().roots.eval(t, x, &[], g);
+        let mut tp = self.tapes.borrow_mut();
+        if !tp.solve_loops(t, x) {
+            g.iter_mut().for_each(|v| *v = f64::NAN);
+            return;
+        }
+        let tp = &mut *tp;
+        let z = tp.loops.as_ref().map(|l| l.z.as_slice()).unwrap_or(&[]);
+        tp.roots.eval_with_loops(t, x, &[], z, g);
     }
 
     /// Outputs at (t, x) into `out` (length `output_names().len()`).
     pub fn outputs(&self, t: f64, x: &[f64], out: &mut [f64]) {
-        let mut tapes = self.tapes.borrow_mut();
-        let n = tapes.out.n_outputs();
-        let mut buf = vec![0.0; n];
-        tapes.out.eval(t, x, &[], &mut buf);
+        let buf = self.eval_out(t, x);
         let k = self.outputs.len();
         out[..k].copy_from_slice(&buf[..k]);
         if let Some(ec) = &self.energy {
             // The residual column holds E_stored - E_in + E_diss; subtract E_stored(0).
-            drop(tapes);
-            let e0 = self.stored_energy_at(0.0, &self.x0_with_quadrature());
+            let e0 = self.stored_energy_at(0.0, &self.x0);
             out[ec.residual] -= e0;
         }
     }
 
-    fn x0_with_quadrature(&self) -> Vec<f64> {
-        self.x0.clone()
+    fn eval_out(&self, t: f64, x: &[f64]) -> Vec<f64> {
+        let mut tp = self.tapes.borrow_mut();
+        let ok = tp.solve_loops(t, x);
+        let tp = &mut *tp;
+        let mut buf = std::mem::take(&mut tp.out_buf);
+        if ok {
+            let z = tp.loops.as_ref().map(|l| l.z.as_slice()).unwrap_or(&[]);
+            tp.out.eval_with_loops(t, x, &[], z, &mut buf);
+        } else {
+            buf.iter_mut().for_each(|v| *v = f64::NAN);
+        }
+        let r = buf.clone();
+        tp.out_buf = buf;
+        r
     }
 
     /// Stored energy (J) at (t, x).
     pub fn stored_energy_at(&self, t: f64, x: &[f64]) -> f64 {
-        let mut tapes = self.tapes.borrow_mut();
-        let n = tapes.out.n_outputs();
-        let mut buf = vec![0.0; n];
-        tapes.out.eval(t, x, &[], &mut buf);
-        buf[n - 1]
+        let buf = self.eval_out(t, x);
+        buf[buf.len() - 1]
     }
 
     /// Instants in (t0, t_end] where a source switches.
@@ -649,7 +741,7 @@ fn eval_in(pool: &Pool, params: &[f64], exprs: &[E], t: f64, x: &[f64]) -> Vec<f
         Var::State(i) => x.get(i as usize).copied().unwrap_or(f64::NAN),
         Var::Param(i) => params.get(i as usize).copied().unwrap_or(f64::NAN),
         Var::Input(_) => 0.0,
-        Var::Unknown(_) => f64::NAN,
+        Var::Unknown(_) | Var::Loop(_) => f64::NAN,
     })
 }
 

@@ -379,10 +379,10 @@ pub fn expand_all(spec: &mut ModelSpec) -> Result<(), ModelError> {
                     if let Value::Text(s) = &v.value {
                         // A number with a unit: check the dimension now, naming the field.
                         if let Ok(q) = units::parse_quantity(s.trim()) {
-                            if q.dim != p.dim
-                                && !(q.dim == Dimension::NONE
-                                    && !s.trim().contains(char::is_whitespace))
-                            {
+                            // A bare number (no unit) is taken as SI.
+                            let bare =
+                                q.dim == Dimension::NONE && !s.trim().contains(char::is_whitespace);
+                            if q.dim != p.dim && !bare {
                                 return Err(ModelError::new(
                                     ErrorKind::Unit,
                                     v.loc.clone(),

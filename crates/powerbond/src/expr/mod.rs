@@ -41,6 +41,8 @@ pub enum Var {
     Unknown(u32),
     /// An external input number i (used for linearisation about an operating point).
     Input(u32),
+    /// Unknown i of a nonlinear algebraic loop, solved by Newton at each evaluation.
+    Loop(u32),
 }
 
 /// Functions of one argument.
@@ -219,6 +221,7 @@ impl Pool {
             Var::Param(i) => format!("p{i}"),
             Var::Unknown(i) => format!("z{i}"),
             Var::Input(i) => format!("u{i}"),
+            Var::Loop(i) => format!("w{i}"),
         }
     }
 

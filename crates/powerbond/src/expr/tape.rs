@@ -16,6 +16,7 @@ enum Op {
     State(u32),
     Param(u32),
     Input(u32),
+    Loop(u32),
     Add(u32, u32),
     Mul(u32, u32),
     Div(u32, u32),
@@ -89,6 +90,7 @@ impl Tape {
                             Op::Input(i)
                         }
                         Var::Unknown(i) => return Err(TapeError::UnresolvedUnknown(i)),
+                        Var::Loop(i) => Op::Loop(i),
                     },
                     Node::Add(a, b) => Op::Add(s(a), s(b)),
                     Node::Mul(a, b) => Op::Mul(s(a), s(b)),
@@ -152,7 +154,7 @@ impl Tape {
     /// whenever the parameters change.
     pub fn set_params(&mut self, params: &[f64]) {
         for k in 0..self.n_pre {
-            let v = self.exec(k, 0.0, &[], params, &[]);
+            let v = self.exec(k, 0.0, &[], params, &[], &[]);
             self.slots[k] = v;
         }
     }
@@ -160,8 +162,20 @@ impl Tape {
     /// Evaluate all outputs at time `t` (s) and state `x` into `out`; `inputs` holds the
     /// external inputs (may be empty when the tape reads none). Does not allocate.
     pub fn eval(&mut self, t: f64, x: &[f64], inputs: &[f64], out: &mut [f64]) {
+        self.eval_with_loops(t, x, inputs, &[], out)
+    }
+
+    /// [`Tape::eval`] with the values of nonlinear-loop unknowns (`Var::Loop`).
+    pub fn eval_with_loops(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        inputs: &[f64],
+        loops: &[f64],
+        out: &mut [f64],
+    ) {
         for k in self.n_pre..self.ops.len() {
-            let v = self.exec(k, t, x, &[], inputs);
+            let v = self.exec(k, t, x, &[], inputs, loops);
             self.slots[k] = v;
         }
         for (o, &s) in out.iter_mut().zip(&self.outputs) {
@@ -170,7 +184,7 @@ impl Tape {
     }
 
     #[inline(always)]
-    fn exec(&self, k: usize, t: f64, x: &[f64], p: &[f64], u: &[f64]) -> f64 {
+    fn exec(&self, k: usize, t: f64, x: &[f64], p: &[f64], u: &[f64], z: &[f64]) -> f64 {
         let s = &self.slots;
         let g = |i: u32| s[i as usize];
         match self.ops[k] {
@@ -179,6 +193,7 @@ impl Tape {
             Op::State(i) => x.get(i as usize).copied().unwrap_or(f64::NAN),
             Op::Param(i) => p.get(i as usize).copied().unwrap_or(f64::NAN),
             Op::Input(i) => u.get(i as usize).copied().unwrap_or(0.0),
+            Op::Loop(i) => z.get(i as usize).copied().unwrap_or(f64::NAN),
             Op::Add(a, b) => g(a) + g(b),
             Op::Mul(a, b) => g(a) * g(b),
             Op::Div(a, b) => g(a) / g(b),

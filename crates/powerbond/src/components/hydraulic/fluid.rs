@@ -55,7 +55,7 @@ beta = 1.5 GPa.",
     inputs: &[],
     outputs: &[],
     uses_fluid: false,
-    expand: expand,
+    expand,
 };
 
 fn expand(_: &mut crate::components::Expansion<'_>) -> Result<(), ModelError> {
