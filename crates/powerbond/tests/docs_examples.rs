@@ -16,7 +16,9 @@ struct Block {
 }
 
 fn doc_text() -> String {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(DOC);
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(DOC);
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
@@ -90,7 +92,11 @@ fn every_toml_error_block_fails_as_expected() {
             .find_map(|l| l.trim().strip_prefix("# expect:"))
             .map(str::trim)
             .unwrap_or_else(|| panic!("block at {DOC}:{} has no '# expect:' line", b.line));
-        assert!(!expect.is_empty(), "block at {DOC}:{}: empty expect", b.line);
+        assert!(
+            !expect.is_empty(),
+            "block at {DOC}:{}: empty expect",
+            b.line
+        );
         match load_and_compile(&b.text) {
             Ok(()) => failures.push(format!(
                 "block at {DOC}:{} loaded and compiled, expected an error containing '{expect}'",
