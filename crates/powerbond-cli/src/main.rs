@@ -279,24 +279,57 @@ fn list(v: &[String]) -> String {
     }
 }
 
-fn parse_set(s: &str) -> Result<(String, f64), Failure> {
+fn parse_set(s: &str) -> Result<(String, String), Failure> {
     let (name, value) = s.split_once('=').ok_or_else(|| {
         bad_input(anyhow::anyhow!(
             "--set '{s}': expected NAME=VALUE, e.g. --set R=2.2 or --set \"P_S=210 bar\""
         ))
     })?;
-    let q = powerbond::units::parse_quantity(value.trim())
-        .map_err(|e| bad_input(anyhow::anyhow!("--set {}: {e}", name.trim())))?;
-    Ok((name.trim().to_string(), q.value))
+    Ok((name.trim().to_string(), value.trim().to_string()))
+}
+
+/// Read a model file with parameter overrides, validated like the file itself.
+fn load_with(file: &Path, sets: &[String]) -> Result<Model, Failure> {
+    let mut spec = powerbond::model::read_model_file(file).map_err(bad_input)?;
+    for s in sets {
+        let (name, value) = parse_set(s)?;
+        spec.set(&name, &value);
+    }
+    powerbond::model::build(&spec).map_err(bad_input)
+}
+
+/// Check the time and tolerance options before running.
+fn check_options(o: &SolverOptions) -> Result<(), Failure> {
+    let bad = |m: String| Err(bad_input(anyhow::anyhow!(m)));
+    if !(o.t0.is_finite() && o.t_end.is_finite()) || o.t_end <= o.t0 {
+        return bad(format!(
+            "the end time {} s must be finite and after the start time {} s",
+            o.t_end, o.t0
+        ));
+    }
+    if !(o.dt_out.is_finite() && o.dt_out > 0.0) {
+        return bad(format!(
+            "the output interval {} s must be positive",
+            o.dt_out
+        ));
+    }
+    if !(o.rtol.is_finite() && o.rtol > 0.0) {
+        return bad(format!("rtol {} must be positive", o.rtol));
+    }
+    if o.atol.iter().any(|a| !(a.is_finite() && *a > 0.0)) {
+        return bad(format!("atol {:?} must be positive", o.atol));
+    }
+    if let Some(w) = o.wall_clock_limit {
+        if w.is_zero() {
+            return bad("the wall-clock limit must be positive".into());
+        }
+    }
+    Ok(())
 }
 
 fn simulate(a: SimArgs) -> Result<(), Failure> {
-    let model = load(&a.file)?;
-    let mut sys = compile_model(&model, a.energy)?;
-    for s in &a.set {
-        let (name, value) = parse_set(s)?;
-        sys.set_param(&name, value).map_err(bad_input)?;
-    }
+    let model = load_with(&a.file, &a.set)?;
+    let sys = compile_model(&model, a.energy)?;
     let sim = &model.sim;
     let method_name = a.solver.clone().unwrap_or_else(|| sim.solver.clone());
     let method: Method = method_name
@@ -309,9 +342,18 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         t0: sim.t_start,
         t_end: a.t_end.unwrap_or(sim.t_end),
         dt_out: a.dt_out.unwrap_or(sim.dt_out),
-        wall_clock_limit: a.wall_clock_limit.map(std::time::Duration::from_secs_f64),
+        wall_clock_limit: match a.wall_clock_limit {
+            Some(w) if w.is_finite() && w > 0.0 => Some(std::time::Duration::from_secs_f64(w)),
+            Some(w) => {
+                return Err(bad_input(anyhow::anyhow!(
+                    "--wall-clock-limit {w}: must be a positive number of seconds"
+                )))
+            }
+            None => None,
+        },
         ..SolverOptions::default()
     };
+    check_options(&opts)?;
     let result = powerbond::sim::simulate(&sys, &opts);
     // Write what was computed, even after a failure.
     match &a.out {

@@ -383,7 +383,7 @@ fn bad_solver_exits_2_listing_valid_names() {
 }
 
 #[test]
-#[ignore = "bug: invalid --t-end/--dt-out/--rtol/--atol values exit 3 (simulation failed), not 2 (bad input)"]
+
 fn bad_time_options_exit_2() {
     let ex = example("rc_discharge.toml");
     for bad in [
@@ -400,7 +400,7 @@ fn bad_time_options_exit_2() {
 }
 
 #[test]
-#[ignore = "bug: --set C=0 is not checked like C = 0 in the file; the run fails with exit 3 at t = 0"]
+
 fn set_non_physical_value_exits_2() {
     let o = run(&["simulate", p(&example("rc_discharge.toml")), "--set", "C=0"]);
     assert_code(&o, 2, "--set C=0");
@@ -408,7 +408,7 @@ fn set_non_physical_value_exits_2() {
 }
 
 #[test]
-#[ignore = "bug: --set ignores the dimension of the unit: --set \"R=1 bar\" on a resistance in Ohm runs with R = 1e5"]
+
 fn set_wrong_unit_exits_2() {
     let o = run(&[
         "simulate",
@@ -802,7 +802,7 @@ fn bad_model_written_to_temp_dir() {
 }
 
 #[test]
-#[ignore = "bug: a signal block named 't' is accepted and shadows the time t in expressions (parameters named t, time, pi are rejected)"]
+
 fn bad_signal_named_t() {
     bad("signal_named_t.toml", &[":5:1:", "'t'", "reserved"]);
 }

@@ -356,6 +356,7 @@ impl Dsu {
 pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
     let mut spec = spec.clone();
     crate::components::expand_all(&mut spec)?;
+    apply_overrides(&mut spec)?;
     let file = spec.file.clone();
     let floc = |l: &Loc| -> Loc {
         let mut l = l.clone();
@@ -384,6 +385,16 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
     // ---- names must be unique
     let mut seen: HashMap<String, Loc> = HashMap::new();
     for it in spec.elements.iter().chain(&spec.blocks) {
+        if matches!(it.name.as_str(), "t" | "time" | "pi") {
+            return Err(err(
+                ErrorKind::Duplicate,
+                &floc(&it.loc),
+                format!(
+                    "'{}' is reserved (time and the constant pi) and cannot name an element or signal",
+                    it.name
+                ),
+            ));
+        }
         if let Some(prev) = seen.insert(it.name.clone(), floc(&it.loc)) {
             return Err(err(
                 ErrorKind::Duplicate,
@@ -679,15 +690,15 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
                     let b = &spec.bonds[bi];
                     let pb = &spec.bonds[raw_bonds[prev].0];
                     let pname = if slots.len() == 2 {
-                        format!("port p{}", chosen + 1)
+                        format!("port p{} of", chosen + 1)
                     } else {
-                        "its port".to_string()
+                        "the port of".to_string()
                     };
                     return Err(err(
                         ErrorKind::Port,
                         &floc(if is_to { &b.to_loc } else { &b.from_loc }),
                         format!(
-                            "'{}' {pname} is already bonded ('{} -> {}'); a {} element takes {}",
+                            "{pname} '{}' is already bonded ('{} -> {}'); a {} element takes {}",
                             spec.elements[el].name,
                             pb.from,
                             pb.to,
@@ -1193,6 +1204,54 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
     }
     let _ = &ctx.file;
     Ok(ctx.model)
+}
+
+/// Apply `--set` overrides: the parameter must exist, and a value with a unit must have
+/// the dimension of the value it replaces.
+fn apply_overrides(spec: &mut ModelSpec) -> Result<(), ModelError> {
+    let overrides = std::mem::take(&mut spec.overrides);
+    for (name, value) in overrides {
+        let here = Loc {
+            file: format!("--set {name}"),
+            line: 0,
+            col: 0,
+        };
+        let Some(p) = spec.params.iter_mut().find(|p| p.name == name) else {
+            let names: Vec<&str> = spec.params.iter().map(|p| p.name.as_str()).collect();
+            return Err(err(
+                ErrorKind::UnknownName,
+                &here,
+                format!(
+                    "unknown parameter '{name}' (the model's parameters are: {})",
+                    names.join(", ")
+                ),
+            ));
+        };
+        let new_q = units::parse_quantity(value.trim()).ok();
+        let old_q = match &p.value.value {
+            Value::Text(s) => units::parse_quantity(s.trim()).ok(),
+            _ => None,
+        };
+        if let (Some(n), Some(o)) = (new_q, old_q) {
+            let n_bare = n.dim == Dimension::NONE && !value.trim().contains(char::is_whitespace);
+            if n.dim != o.dim && !n_bare {
+                return Err(err(
+                    ErrorKind::Unit,
+                    &here,
+                    format!(
+                        "parameter '{name}' is {}, but '{value}' is {}",
+                        o.dim.describe(),
+                        n.dim.describe()
+                    ),
+                ));
+            }
+        }
+        p.value = Spanned {
+            value: Value::Text(value.clone()),
+            loc: here,
+        };
+    }
+    Ok(())
 }
 
 fn k_is_junction(k: Kind) -> bool {

@@ -162,6 +162,9 @@ pub struct ModelSpec {
     pub outputs: Vec<OutputSpec>,
     /// Simulation defaults.
     pub sim: SimSettings,
+    /// Parameter overrides (`--set NAME=VALUE`), applied after component expansion and
+    /// validated like values written in the file.
+    pub overrides: Vec<(String, String)>,
 }
 
 impl ModelSpec {
@@ -222,6 +225,13 @@ impl ModelSpec {
             to: to.into(),
             to_loc: Loc::default(),
         });
+        self
+    }
+
+    /// Override a parameter (also one of a component instance, `valve.Q_N`); the value is
+    /// a number, a quantity with unit or an expression, checked when the model is built.
+    pub fn set(&mut self, name: &str, value: &str) -> &mut Self {
+        self.overrides.push((name.to_string(), value.to_string()));
         self
     }
 
