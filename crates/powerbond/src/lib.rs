@@ -5,6 +5,7 @@
 //! [`compile`] (state equations in the [`expr`] IR, exact Jacobian) → [`solve`]
 //! (trajectories) → [`sim`] (outputs, CSV).
 
+pub mod analysis;
 pub mod causality;
 pub mod compile;
 pub mod components;
