@@ -601,3 +601,82 @@ fn metrics_reject_bad_signals() {
     )
     .is_err());
 }
+
+/// A hand-built LinearModel: three first-order lags in series, L(s) = K / (s + 1)^3.
+fn triple_lag(k: f64) -> powerbond::analysis::LinearModel {
+    powerbond::analysis::LinearModel {
+        a: vec![
+            vec![-1.0, 0.0, 0.0],
+            vec![1.0, -1.0, 0.0],
+            vec![0.0, 1.0, -1.0],
+        ],
+        b: vec![vec![1.0], vec![0.0], vec![0.0]],
+        c: vec![vec![0.0, 0.0, k]],
+        d: vec![vec![0.0]],
+        state_names: vec!["x1".into(), "x2".into(), "x3".into()],
+        input_names: vec!["u".into()],
+        output_names: vec!["y".into()],
+        x_op: vec![0.0; 3],
+        t_op: 0.0,
+        u_op: vec![0.0],
+        y_op: vec![0.0],
+        dx_op: vec![0.0; 3],
+    }
+}
+
+#[test]
+fn margins_of_a_triple_lag_match_closed_forms() {
+    let k = 4.0;
+    let lm = triple_lag(k);
+    let fr = bode(&lm, "u", "y", 1e-3, 1e3, 121).unwrap();
+    let m = fr.margins().unwrap();
+    // phase -180 deg where 3 atan(w) = 180 deg: w = tan 60 deg = sqrt 3; |L| = K / 8
+    let w_pc = 3f64.sqrt();
+    let f_pc = m.phase_crossover_hz.unwrap();
+    assert!(rel(f_pc, w_pc / (2.0 * PI)) < 1e-9, "{m:?}");
+    let gm = m.gain_margin_db.unwrap();
+    assert!((gm - 20.0 * (8.0 / k).log10()).abs() < 1e-8, "{m:?}");
+    // |L| = 1 where (1 + w^2)^(3/2) = K
+    let w_gc = (k.powf(2.0 / 3.0) - 1.0).sqrt();
+    let f_gc = m.gain_crossover_hz.unwrap();
+    assert!(rel(f_gc, w_gc / (2.0 * PI)) < 1e-9, "{m:?}");
+    let pm = m.phase_margin_deg.unwrap();
+    assert!(
+        (pm - (180.0 - 3.0 * w_gc.atan().to_degrees())).abs() < 1e-7,
+        "{m:?}"
+    );
+    // the phase runs continuously from 0 to -270 deg
+    assert!((fr.phase_deg.last().unwrap() + 270.0).abs() < 1.0);
+    // a triple pole at -1 (a defective eigenvalue: accurate to about eps^(1/3))
+    for p in poles(&lm).unwrap() {
+        assert!((p - Complex64::new(-1.0, 0.0)).norm() < 1e-4, "{p}");
+    }
+    // no margins when the loop gain never reaches 1 and the phase never reaches -180
+    let fr = bode(&triple_lag(0.5), "u", "y", 1e-3, 0.2, 50).unwrap();
+    let m = fr.margins().unwrap();
+    assert_eq!(m.gain_crossover_hz, None);
+    assert_eq!(m.phase_crossover_hz, None);
+}
+
+#[test]
+fn zeros_with_feedthrough() {
+    // H(s) = 1/(s + 1) + 2 = (2 s + 3) / (s + 1): zero at -1.5
+    let lm = powerbond::analysis::LinearModel {
+        a: vec![vec![-1.0]],
+        b: vec![vec![1.0]],
+        c: vec![vec![1.0]],
+        d: vec![vec![2.0]],
+        state_names: vec!["x".into()],
+        input_names: vec!["u".into()],
+        output_names: vec!["y".into()],
+        x_op: vec![0.0],
+        t_op: 0.0,
+        u_op: vec![0.0],
+        y_op: vec![0.0],
+        dx_op: vec![0.0],
+    };
+    let z = zeros(&lm, "u", "y").unwrap();
+    assert_eq!(z.len(), 1);
+    assert!((z[0] - Complex64::new(-1.5, 0.0)).norm() < 1e-12, "{z:?}");
+    assert!(rel(dc_gain(&lm, "u", "y").unwrap().unwrap(), 3.0) < 1e-15);
+}
