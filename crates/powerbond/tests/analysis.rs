@@ -680,3 +680,24 @@ fn zeros_with_feedthrough() {
     assert!((z[0] - Complex64::new(-1.5, 0.0)).norm() < 1e-12, "{z:?}");
     assert!(rel(dc_gain(&lm, "u", "y").unwrap().unwrap(), 3.0) < 1e-15);
 }
+
+#[test]
+fn hydraulic_cylinder_steady_state_despite_badly_scaled_jacobian() {
+    // C = V/beta ~ 3e-13 m^3/Pa: Jacobian entries span ~15 decades.
+    let sys = example_system("hydraulic_cylinder.toml", &["Pump"]);
+    let x = steady_state(&sys, sys.x0(), 0.0).unwrap();
+    let lm = linearize(&sys, 0.0, &x, &["P", "v"]).unwrap();
+    let (q, a, b): (f64, f64, f64) = (1e-3 / 60.0, 20e-4, 20000.0);
+    assert!(rel(lm.y_op[1], q / a) < 1e-10, "v {}", lm.y_op[1]);
+    assert!(rel(lm.y_op[0], b * q / (a * a)) < 1e-10, "P {}", lm.y_op[0]);
+    // natural frequency A sqrt(beta / (V m)) of the oil-column/mass mode
+    let (v, beta, m): (f64, f64, f64) = (0.5e-3, 1.5e9, 100.0);
+    let wn = a * (beta / (v * m)).sqrt();
+    let modes = modes(&lm).unwrap();
+    let c = v / beta;
+    // exact: m C s^2 + b C s + A^2 -> wn^2 = A^2 / (m C), zeta = b C / (2 sqrt(m C) A)
+    let zeta = b * c / (2.0 * (m * c).sqrt() * a);
+    assert_eq!(modes.len(), 1, "{modes:?}");
+    assert!(rel(modes[0].natural_frequency_rad_s, wn) < 1e-9);
+    assert!(rel(modes[0].damping_ratio, zeta) < 1e-9);
+}
