@@ -9,6 +9,7 @@ pub mod analysis;
 pub mod causality;
 pub mod compile;
 pub mod components;
+pub mod experiment;
 pub mod expr;
 pub mod graph;
 pub mod model;

@@ -1,0 +1,923 @@
+//! Experiment files: which model, its parameter overrides, the solver settings, the
+//! outputs to keep, the analysis (a time response or a frequency response) and the
+//! acceptance bounds. `powerbond run` runs them; the shaker scenarios are experiments.
+//!
+//! ```toml
+//! [experiment]
+//! name = "step"
+//! model = "simplified.toml"      # relative to this file
+//! kind = "time"                  # or "frequency"
+//! description = "..."
+//!
+//! [set]                          # parameter overrides, validated like the model's own
+//! "ref.after" = "0.20 m"
+//!
+//! [simulation]                   # overrides the model's [simulation]
+//! t_end = 1.0
+//!
+//! [outputs]
+//! columns = ["r", "x", "u"]      # default: every output of the model
+//!
+//! [plot]
+//! kind = "tracking"              # tracking | bode | signals
+//! reference = "r"
+//! position = "x"
+//! control = "u"
+//! panels = [["p_A", "p_B"]]      # extra stacked panels
+//!
+//! [frequency]                    # kind = "frequency"
+//! input = "valve.i_n"
+//! output = "x_v"
+//! f_min = 1.0
+//! f_max = 1000.0
+//! points = 400
+//!
+//! [[acceptance]]
+//! metric = "overshoot_percent"   # see `METRICS`
+//! signal = "x"
+//! max = 1.0
+//! ```
+
+use crate::analysis::{self, FrequencyResponse, StepOptions};
+use crate::compile::{compile, CompileOptions};
+use crate::graph::Loc;
+use crate::model::{ErrorKind, ModelError, SourceMap};
+use crate::sim::{simulate, SimResult};
+use crate::solve::{Method, SolverOptions};
+use toml::de::{DeTable, DeValue};
+
+/// The metrics an acceptance bound can name.
+pub const METRICS: &str = "overshoot_percent, settling_time_2, settling_time_5, rise_time, steady_state_error, rms_error, rms_error_percent (of `scale`), max_error, max, min, final, mean, peak_db, peak_hz, phase_crossing_hz (at `phase`, default -90 deg), bandwidth_hz, completed (1 when the run reached its end)";
+
+/// What an experiment analyses.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Kind {
+    /// A simulation.
+    Time,
+    /// A frequency response of the linearised model.
+    Frequency {
+        /// Input (source, signal or parameter name).
+        input: String,
+        /// Output name.
+        output: String,
+        /// Lowest frequency (Hz).
+        f_min: f64,
+        /// Highest frequency (Hz).
+        f_max: f64,
+        /// Grid points.
+        points: usize,
+    },
+}
+
+/// How to draw the result.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PlotSpec {
+    /// `tracking`, `bode` or `signals`.
+    pub kind: String,
+    /// Reference column.
+    pub reference: Option<String>,
+    /// Position column.
+    pub position: Option<String>,
+    /// Control column.
+    pub control: Option<String>,
+    /// Extra stacked panels, each a list of columns.
+    pub panels: Vec<Vec<String>>,
+    /// Vertical markers on a Bode plot: (frequency Hz, label).
+    pub markers: Vec<(f64, String)>,
+}
+
+/// An acceptance bound.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Acceptance {
+    /// Metric name (see [`METRICS`]).
+    pub metric: String,
+    /// Signal the metric is computed on.
+    pub signal: Option<String>,
+    /// Reference signal (tracking errors).
+    pub reference: Option<String>,
+    /// Window start (s).
+    pub t_from: Option<f64>,
+    /// Window end (s).
+    pub t_to: Option<f64>,
+    /// Scale for percentages (e.g. the sine amplitude).
+    pub scale: Option<f64>,
+    /// Phase for `phase_crossing_hz` (deg).
+    pub phase: Option<f64>,
+    /// Lower bound.
+    pub min: Option<f64>,
+    /// Upper bound.
+    pub max: Option<f64>,
+    /// Target with a tolerance: |value - target| <= tol (or tol_percent of the target).
+    pub target: Option<f64>,
+    /// Absolute tolerance around the target.
+    pub tol: Option<f64>,
+    /// Relative tolerance around the target (%).
+    pub tol_percent: Option<f64>,
+    /// What the bound says, for the summary.
+    pub label: String,
+}
+
+/// A parsed experiment.
+#[derive(Clone, Debug)]
+pub struct Experiment {
+    /// Name (the CSV and plot file stem).
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// Model path as written.
+    pub model: String,
+    /// Parameter overrides.
+    pub set: Vec<(String, String)>,
+    /// Simulation overrides: t_end, dt_out, rtol, atol, solver.
+    pub t_end: Option<f64>,
+    /// Output interval override (s).
+    pub dt_out: Option<f64>,
+    /// Relative tolerance override.
+    pub rtol: Option<f64>,
+    /// Absolute tolerance override.
+    pub atol: Option<f64>,
+    /// Solver override.
+    pub solver: Option<String>,
+    /// Columns to keep (empty: all).
+    pub columns: Vec<String>,
+    /// Analysis.
+    pub kind: Kind,
+    /// Plot.
+    pub plot: PlotSpec,
+    /// Acceptance bounds.
+    pub acceptance: Vec<Acceptance>,
+    /// Where the file is (for messages).
+    pub file: String,
+}
+
+/// One checked bound.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Check {
+    /// Scenario name.
+    pub scenario: String,
+    /// Metric and signal, e.g. `overshoot_percent(x)`.
+    pub metric: String,
+    /// Measured value (NaN when it could not be computed).
+    pub value: f64,
+    /// The bound as text.
+    pub bound: String,
+    /// Whether it holds.
+    pub pass: bool,
+    /// Why it could not be computed, if so.
+    pub note: String,
+}
+
+/// The outcome of running an experiment.
+#[derive(Debug)]
+pub struct ExperimentResult {
+    /// The experiment.
+    pub experiment: Experiment,
+    /// The simulation (time experiments), with the kept columns.
+    pub sim: Option<SimResult>,
+    /// The frequency response (frequency experiments).
+    pub freq: Option<FrequencyResponse>,
+    /// Checked bounds.
+    pub checks: Vec<Check>,
+    /// A failure that stopped the run (the partial result is kept).
+    pub error: Option<String>,
+    /// Wall time of the run (s).
+    pub seconds: f64,
+}
+
+fn err(map: &SourceMap, off: usize, kind: ErrorKind, msg: impl Into<String>) -> ModelError {
+    ModelError::new(kind, map.loc(off), msg)
+}
+
+type SV<'a> = toml::Spanned<DeValue<'a>>;
+
+fn num(map: &SourceMap, v: &SV<'_>, what: &str) -> Result<f64, ModelError> {
+    let bad = || {
+        err(
+            map,
+            v.span().start,
+            ErrorKind::Type,
+            format!("{what} must be a number"),
+        )
+    };
+    let x = match v.get_ref() {
+        DeValue::Integer(i) => i.as_str().replace('_', "").parse::<f64>().map_err(|_| bad())?,
+        DeValue::Float(f) => f.as_str().replace('_', "").parse::<f64>().map_err(|_| bad())?,
+        DeValue::String(s) => crate::units::parse_quantity(s)
+            .map(|q| q.value)
+            .map_err(|e| err(map, v.span().start, ErrorKind::Unit, format!("{what}: {e}")))?,
+        _ => return Err(bad()),
+    };
+    if !x.is_finite() {
+        return Err(err(
+            map,
+            v.span().start,
+            ErrorKind::NonPhysical,
+            format!("{what} is not finite"),
+        ));
+    }
+    Ok(x)
+}
+
+fn text(map: &SourceMap, v: &SV<'_>, what: &str) -> Result<String, ModelError> {
+    match v.get_ref() {
+        DeValue::String(s) => Ok(s.to_string()),
+        DeValue::Integer(i) => Ok(i.as_str().to_string()),
+        DeValue::Float(f) => Ok(f.as_str().to_string()),
+        other => Err(err(
+            map,
+            v.span().start,
+            ErrorKind::Type,
+            format!("{what} must be a string, found {}", other.type_str()),
+        )),
+    }
+}
+
+fn strings(map: &SourceMap, v: &SV<'_>, what: &str) -> Result<Vec<String>, ModelError> {
+    match v.get_ref() {
+        DeValue::Array(a) => a.iter().map(|x| text(map, x, what)).collect(),
+        _ => Err(err(
+            map,
+            v.span().start,
+            ErrorKind::Type,
+            format!("{what} must be a list of strings"),
+        )),
+    }
+}
+
+fn table<'a, 'b>(
+    map: &SourceMap,
+    v: &'b SV<'a>,
+    what: &str,
+) -> Result<&'b DeTable<'a>, ModelError> {
+    v.get_ref().as_table().ok_or_else(|| {
+        err(
+            map,
+            v.span().start,
+            ErrorKind::Type,
+            format!("{what} must be a table"),
+        )
+    })
+}
+
+fn unknown(map: &SourceMap, off: usize, key: &str, section: &str, expected: &str) -> ModelError {
+    err(
+        map,
+        off,
+        ErrorKind::UnknownKey,
+        format!("unknown key '{key}' in {section} (expected {expected})"),
+    )
+}
+
+/// Read an experiment from TOML text (`file` names it in messages).
+pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelError> {
+    let map = SourceMap::new(file, src);
+    let doc = DeTable::parse(src).map_err(|e| {
+        let off = e.span().map(|s| s.start).unwrap_or(0);
+        err(
+            &map,
+            off,
+            ErrorKind::Syntax,
+            format!("TOML syntax error: {}", e.message().trim()),
+        )
+    })?;
+    let mut ex = Experiment {
+        name: String::new(),
+        description: String::new(),
+        model: String::new(),
+        set: Vec::new(),
+        t_end: None,
+        dt_out: None,
+        rtol: None,
+        atol: None,
+        solver: None,
+        columns: Vec::new(),
+        kind: Kind::Time,
+        plot: PlotSpec::default(),
+        acceptance: Vec::new(),
+        file: file.to_string(),
+    };
+    let mut kind = "time".to_string();
+    let mut freq: Option<(String, String, f64, f64, usize)> = None;
+    let mut saw = false;
+    for (k, v) in doc.get_ref().iter() {
+        let off = k.span().start;
+        match k.get_ref().as_ref() {
+            "experiment" => {
+                saw = true;
+                for (kk, vv) in table(&map, v, "[experiment]")?.iter() {
+                    match kk.get_ref().as_ref() {
+                        "name" => ex.name = text(&map, vv, "name")?,
+                        "description" => ex.description = text(&map, vv, "description")?,
+                        "model" => ex.model = text(&map, vv, "model")?,
+                        "kind" => kind = text(&map, vv, "kind")?,
+                        other => {
+                            return Err(unknown(
+                                &map,
+                                kk.span().start,
+                                other,
+                                "[experiment]",
+                                "name, description, model, kind",
+                            ))
+                        }
+                    }
+                }
+            }
+            "set" => {
+                for (kk, vv) in table(&map, v, "[set]")?.iter() {
+                    ex.set
+                        .push((kk.get_ref().to_string(), text(&map, vv, "a [set] value")?));
+                }
+            }
+            "simulation" => {
+                for (kk, vv) in table(&map, v, "[simulation]")?.iter() {
+                    let w = format!("[simulation] {}", kk.get_ref());
+                    match kk.get_ref().as_ref() {
+                        "t_end" => ex.t_end = Some(num(&map, vv, &w)?),
+                        "dt_out" => ex.dt_out = Some(num(&map, vv, &w)?),
+                        "rtol" => ex.rtol = Some(num(&map, vv, &w)?),
+                        "atol" => ex.atol = Some(num(&map, vv, &w)?),
+                        "solver" => ex.solver = Some(text(&map, vv, &w)?),
+                        other => {
+                            return Err(unknown(
+                                &map,
+                                kk.span().start,
+                                other,
+                                "[simulation]",
+                                "t_end, dt_out, rtol, atol, solver",
+                            ))
+                        }
+                    }
+                }
+            }
+            "outputs" => {
+                for (kk, vv) in table(&map, v, "[outputs]")?.iter() {
+                    match kk.get_ref().as_ref() {
+                        "columns" => ex.columns = strings(&map, vv, "columns")?,
+                        other => {
+                            return Err(unknown(&map, kk.span().start, other, "[outputs]", "columns"))
+                        }
+                    }
+                }
+            }
+            "plot" => {
+                for (kk, vv) in table(&map, v, "[plot]")?.iter() {
+                    match kk.get_ref().as_ref() {
+                        "kind" => ex.plot.kind = text(&map, vv, "plot kind")?,
+                        "reference" => ex.plot.reference = Some(text(&map, vv, "reference")?),
+                        "position" => ex.plot.position = Some(text(&map, vv, "position")?),
+                        "control" => ex.plot.control = Some(text(&map, vv, "control")?),
+                        "panels" => {
+                            let DeValue::Array(a) = vv.get_ref() else {
+                                return Err(err(
+                                    &map,
+                                    vv.span().start,
+                                    ErrorKind::Type,
+                                    "panels must be a list of lists of column names",
+                                ));
+                            };
+                            for p in a.iter() {
+                                ex.plot.panels.push(strings(&map, p, "a panel")?);
+                            }
+                        }
+                        "markers" => {
+                            let t = table(&map, vv, "markers")?;
+                            for (mk, mv) in t.iter() {
+                                ex.plot
+                                    .markers
+                                    .push((num(&map, mv, "a marker")?, mk.get_ref().to_string()));
+                            }
+                        }
+                        other => {
+                            return Err(unknown(
+                                &map,
+                                kk.span().start,
+                                other,
+                                "[plot]",
+                                "kind, reference, position, control, panels, markers",
+                            ))
+                        }
+                    }
+                }
+            }
+            "frequency" => {
+                let t = table(&map, v, "[frequency]")?;
+                let (mut i, mut o, mut a, mut b, mut n) =
+                    (String::new(), String::new(), 1.0, 1000.0, 400usize);
+                for (kk, vv) in t.iter() {
+                    match kk.get_ref().as_ref() {
+                        "input" => i = text(&map, vv, "input")?,
+                        "output" => o = text(&map, vv, "output")?,
+                        "f_min" => a = num(&map, vv, "f_min")?,
+                        "f_max" => b = num(&map, vv, "f_max")?,
+                        "points" => n = num(&map, vv, "points")? as usize,
+                        other => {
+                            return Err(unknown(
+                                &map,
+                                kk.span().start,
+                                other,
+                                "[frequency]",
+                                "input, output, f_min, f_max, points",
+                            ))
+                        }
+                    }
+                }
+                if i.is_empty() || o.is_empty() {
+                    return Err(err(
+                        &map,
+                        off,
+                        ErrorKind::Missing,
+                        "[frequency] needs an input and an output",
+                    ));
+                }
+                freq = Some((i, o, a, b, n));
+            }
+            "acceptance" => {
+                let DeValue::Array(a) = v.get_ref() else {
+                    return Err(err(
+                        &map,
+                        off,
+                        ErrorKind::Type,
+                        "acceptance bounds are written as [[acceptance]] tables",
+                    ));
+                };
+                for item in a.iter() {
+                    ex.acceptance.push(read_acceptance(&map, item)?);
+                }
+            }
+            other => {
+                return Err(unknown(
+                    &map,
+                    off,
+                    other,
+                    "the experiment file",
+                    "experiment, set, simulation, outputs, plot, frequency, acceptance",
+                ))
+            }
+        }
+    }
+    if !saw || ex.model.is_empty() {
+        return Err(err(
+            &map,
+            0,
+            ErrorKind::Missing,
+            "an experiment file needs an [experiment] section with a model",
+        ));
+    }
+    if ex.name.is_empty() {
+        ex.name = std::path::Path::new(file)
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| "experiment".into());
+    }
+    ex.kind = match (kind.as_str(), freq) {
+        ("time", _) => Kind::Time,
+        ("frequency", Some((input, output, f_min, f_max, points))) => Kind::Frequency {
+            input,
+            output,
+            f_min,
+            f_max,
+            points,
+        },
+        ("frequency", None) => {
+            return Err(err(
+                &map,
+                0,
+                ErrorKind::Missing,
+                "a frequency experiment needs a [frequency] section",
+            ))
+        }
+        (other, _) => {
+            return Err(err(
+                &map,
+                0,
+                ErrorKind::UnknownType,
+                format!("unknown experiment kind '{other}' (time, frequency)"),
+            ))
+        }
+    };
+    Ok(ex)
+}
+
+fn read_acceptance(map: &SourceMap, v: &SV<'_>) -> Result<Acceptance, ModelError> {
+    let t = table(map, v, "an [[acceptance]] entry")?;
+    let mut a = Acceptance {
+        metric: String::new(),
+        signal: None,
+        reference: None,
+        t_from: None,
+        t_to: None,
+        scale: None,
+        phase: None,
+        min: None,
+        max: None,
+        target: None,
+        tol: None,
+        tol_percent: None,
+        label: String::new(),
+    };
+    for (k, x) in t.iter() {
+        let w = format!("acceptance {}", k.get_ref());
+        match k.get_ref().as_ref() {
+            "metric" => a.metric = text(map, x, &w)?,
+            "signal" => a.signal = Some(text(map, x, &w)?),
+            "reference" => a.reference = Some(text(map, x, &w)?),
+            "t_from" => a.t_from = Some(num(map, x, &w)?),
+            "t_to" => a.t_to = Some(num(map, x, &w)?),
+            "scale" => a.scale = Some(num(map, x, &w)?),
+            "phase" => a.phase = Some(num(map, x, &w)?),
+            "min" => a.min = Some(num(map, x, &w)?),
+            "max" => a.max = Some(num(map, x, &w)?),
+            "target" => a.target = Some(num(map, x, &w)?),
+            "tol" => a.tol = Some(num(map, x, &w)?),
+            "tol_percent" => a.tol_percent = Some(num(map, x, &w)?),
+            "label" => a.label = text(map, x, &w)?,
+            other => {
+                return Err(unknown(
+                    map,
+                    k.span().start,
+                    other,
+                    "[[acceptance]]",
+                    "metric, signal, reference, t_from, t_to, scale, phase, min, max, target, tol, tol_percent, label",
+                ))
+            }
+        }
+    }
+    if a.metric.is_empty() {
+        return Err(err(
+            map,
+            v.span().start,
+            ErrorKind::Missing,
+            format!("an acceptance bound needs a metric ({METRICS})"),
+        ));
+    }
+    if a.min.is_none() && a.max.is_none() && a.target.is_none() {
+        return Err(err(
+            map,
+            v.span().start,
+            ErrorKind::Missing,
+            format!("the acceptance bound on {} needs min, max or target", a.metric),
+        ));
+    }
+    if a.target.is_some() && a.tol.is_none() && a.tol_percent.is_none() {
+        return Err(err(
+            map,
+            v.span().start,
+            ErrorKind::Missing,
+            format!("the acceptance bound on {} has a target but no tol or tol_percent", a.metric),
+        ));
+    }
+    Ok(a)
+}
+
+impl Acceptance {
+    /// The bound as text.
+    pub fn bound_text(&self) -> String {
+        let mut parts = Vec::new();
+        if let Some(t) = self.target {
+            match (self.tol, self.tol_percent) {
+                (Some(d), _) => parts.push(format!("{t} ± {d}")),
+                (None, Some(p)) => parts.push(format!("{t} ± {p} %")),
+                _ => parts.push(format!("{t}")),
+            }
+        }
+        if let Some(m) = self.min {
+            parts.push(format!(">= {m}"));
+        }
+        if let Some(m) = self.max {
+            parts.push(format!("<= {m}"));
+        }
+        parts.join(", ")
+    }
+
+    /// Whether `v` satisfies the bound.
+    pub fn holds(&self, v: f64) -> bool {
+        if !v.is_finite() {
+            return false;
+        }
+        if let Some(m) = self.min {
+            if v < m {
+                return false;
+            }
+        }
+        if let Some(m) = self.max {
+            if v > m {
+                return false;
+            }
+        }
+        if let Some(t) = self.target {
+            let tol = self
+                .tol
+                .or(self.tol_percent.map(|p| p / 100.0 * t.abs()))
+                .unwrap_or(0.0);
+            if (v - t).abs() > tol {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+/// Where model files come from: the file system (relative to the experiment) or an
+/// embedded set (the shaker scenarios in the binary).
+pub trait ModelSource {
+    /// The text of the model `path` (as written in the experiment) and its display name.
+    fn model_text(&self, path: &str) -> Result<(String, String), ModelError>;
+}
+
+/// Models next to the experiment file.
+pub struct FileSource {
+    /// The experiment's folder.
+    pub dir: std::path::PathBuf,
+}
+
+impl ModelSource for FileSource {
+    fn model_text(&self, path: &str) -> Result<(String, String), ModelError> {
+        let p = self.dir.join(path);
+        let name = p.display().to_string();
+        let bytes = std::fs::read(&p).map_err(|e| {
+            ModelError::new(
+                ErrorKind::UnknownName,
+                Loc {
+                    file: name.clone(),
+                    line: 0,
+                    col: 0,
+                },
+                format!("cannot read the model file: {e}"),
+            )
+        })?;
+        let text = crate::model::text_of(&name, &bytes)?.to_string();
+        Ok((text, name))
+    }
+}
+
+/// Models embedded as (name, text) pairs.
+pub struct EmbeddedSource {
+    /// The files.
+    pub files: &'static [(&'static str, &'static str)],
+}
+
+impl ModelSource for EmbeddedSource {
+    fn model_text(&self, path: &str) -> Result<(String, String), ModelError> {
+        self.files
+            .iter()
+            .find(|(n, _)| *n == path)
+            .map(|(n, t)| (t.to_string(), format!("(embedded) {n}")))
+            .ok_or_else(|| {
+                ModelError::new(
+                    ErrorKind::UnknownName,
+                    Loc::default(),
+                    format!("no embedded model '{path}'"),
+                )
+            })
+    }
+}
+
+/// Extra overrides from the command line, applied after the experiment's own.
+pub fn run(
+    ex: &Experiment,
+    source: &dyn ModelSource,
+    extra_set: &[(String, String)],
+) -> Result<ExperimentResult, ModelError> {
+    let start = std::time::Instant::now();
+    let (text, name) = source.model_text(&ex.model)?;
+    let mut spec = crate::model::read_model_str(&name, &text)?;
+    for (k, v) in ex.set.iter().chain(extra_set) {
+        spec.set(k, v);
+    }
+    let model = crate::model::build(&spec)?;
+    let inputs = match &ex.kind {
+        Kind::Frequency { input, .. } => vec![input.clone()],
+        Kind::Time => Vec::new(),
+    };
+    let sys = compile(
+        &model,
+        &CompileOptions {
+            energy: false,
+            inputs,
+        },
+    )
+    .map_err(|e| ModelError::new(ErrorKind::Expression, Loc { file: name.clone(), line: 0, col: 0 }, e.to_string()))?;
+    let method: Method = ex
+        .solver
+        .clone()
+        .unwrap_or_else(|| model.sim.solver.clone())
+        .parse()
+        .map_err(|e: crate::solve::SolveError| {
+            ModelError::new(ErrorKind::UnknownName, Loc { file: ex.file.clone(), line: 0, col: 0 }, e.to_string())
+        })?;
+    let opts = SolverOptions {
+        method,
+        rtol: ex.rtol.unwrap_or(model.sim.rtol),
+        atol: vec![ex.atol.unwrap_or(model.sim.atol)],
+        t0: model.sim.t_start,
+        t_end: ex.t_end.unwrap_or(model.sim.t_end),
+        dt_out: ex.dt_out.unwrap_or(model.sim.dt_out),
+        ..SolverOptions::default()
+    };
+    let mut result = ExperimentResult {
+        experiment: ex.clone(),
+        sim: None,
+        freq: None,
+        checks: Vec::new(),
+        error: None,
+        seconds: 0.0,
+    };
+    match &ex.kind {
+        Kind::Time => {
+            let mut sim = simulate(&sys, &opts);
+            if let Some(e) = &sim.error {
+                result.error = Some(e.to_string());
+            }
+            if !ex.columns.is_empty() {
+                let mut idx = Vec::new();
+                for c in &ex.columns {
+                    let k = sim.names.iter().position(|n| n == c).ok_or_else(|| {
+                        ModelError::new(
+                            ErrorKind::UnknownName,
+                            Loc { file: ex.file.clone(), line: 0, col: 0 },
+                            format!(
+                                "column '{c}' is not an output of the model (outputs: {})",
+                                sim.names.join(", ")
+                            ),
+                        )
+                    })?;
+                    idx.push(k);
+                }
+                let full = sim.clone();
+                sim.names = ex.columns.clone();
+                sim.rows = full
+                    .rows
+                    .iter()
+                    .map(|r| idx.iter().map(|&k| r[k]).collect())
+                    .collect();
+                // keep every column available to the metrics
+                result.checks = check_time(ex, &full, result.error.is_none());
+            } else {
+                result.checks = check_time(ex, &sim, result.error.is_none());
+            }
+            result.sim = Some(sim);
+        }
+        Kind::Frequency {
+            input,
+            output,
+            f_min,
+            f_max,
+            points,
+        } => {
+            let x0 = sys.x0().to_vec();
+            let out = analysis::linearize(&sys, opts.t0, &x0, &[output.as_str()])
+                .and_then(|lm| analysis::bode(&lm, input, output, *f_min, *f_max, *points));
+            match out {
+                Ok(fr) => {
+                    result.checks = check_freq(ex, &fr);
+                    result.freq = Some(fr);
+                }
+                Err(e) => result.error = Some(e.to_string()),
+            }
+        }
+    }
+    result.seconds = start.elapsed().as_secs_f64();
+    Ok(result)
+}
+
+fn check_time(ex: &Experiment, sim: &SimResult, completed: bool) -> Vec<Check> {
+    ex.acceptance
+        .iter()
+        .map(|a| {
+            let sig = a.signal.clone().unwrap_or_default();
+            let label = if sig.is_empty() {
+                a.metric.clone()
+            } else {
+                format!("{}({sig})", a.metric)
+            };
+            let v = time_metric(a, sim, completed);
+            let (value, note) = match v {
+                Ok(v) => (v, String::new()),
+                Err(e) => (f64::NAN, e),
+            };
+            Check {
+                scenario: ex.name.clone(),
+                metric: label,
+                value,
+                bound: a.bound_text(),
+                pass: a.holds(value),
+                note,
+            }
+        })
+        .collect()
+}
+
+fn window(t: &[f64], y: &[f64], a: &Acceptance) -> Vec<f64> {
+    t.iter()
+        .zip(y)
+        .filter(|(tt, _)| a.t_from.is_none_or(|f| **tt >= f) && a.t_to.is_none_or(|g| **tt <= g))
+        .map(|(_, v)| *v)
+        .collect()
+}
+
+fn time_metric(a: &Acceptance, sim: &SimResult, completed: bool) -> Result<f64, String> {
+    if a.metric == "completed" {
+        return Ok(if completed { 1.0 } else { 0.0 });
+    }
+    let name = a
+        .signal
+        .as_deref()
+        .ok_or_else(|| format!("metric {} needs a signal", a.metric))?;
+    let y = sim
+        .column(name)
+        .ok_or_else(|| format!("no output '{name}' (outputs: {})", sim.names.join(", ")))?;
+    let t = &sim.t;
+    let r = match &a.reference {
+        Some(rn) => Some(
+            sim.column(rn)
+                .ok_or_else(|| format!("no output '{rn}' for the reference"))?,
+        ),
+        None => None,
+    };
+    let step = || {
+        analysis::step_metrics(
+            t,
+            &y,
+            r.as_deref(),
+            &StepOptions {
+                t_step: a.t_from,
+                final_value: r.as_ref().and_then(|r| r.last().copied()),
+                ..StepOptions::default()
+            },
+        )
+        .map_err(|e| e.to_string())
+    };
+    let track = || {
+        let r = r.as_ref().ok_or("a tracking error needs a reference")?;
+        analysis::tracking_error(
+            t,
+            &y,
+            r,
+            a.t_from.unwrap_or(t[0]),
+            a.t_to.unwrap_or(*t.last().unwrap_or(&0.0)),
+        )
+        .map_err(|e| e.to_string())
+    };
+    let w = window(t, &y, a);
+    let nonempty = |w: &[f64]| {
+        if w.is_empty() {
+            Err("no samples in the window".to_string())
+        } else {
+            Ok(())
+        }
+    };
+    match a.metric.as_str() {
+        "overshoot_percent" => step().map(|m| m.overshoot_percent),
+        "settling_time_2" => step()?.settling_time_2.ok_or("does not settle within 2 %".into()),
+        "settling_time_5" => step()?.settling_time_5.ok_or("does not settle within 5 %".into()),
+        "rise_time" => step()?.rise_time.ok_or("does not reach 90 %".into()),
+        "steady_state_error" => step()?
+            .steady_state_error
+            .map(f64::abs)
+            .ok_or("a steady-state error needs a reference".into()),
+        "rms_error" => track().map(|e| e.rms),
+        "rms_error_percent" => {
+            let s = a.scale.ok_or("rms_error_percent needs a scale")?;
+            track().map(|e| 100.0 * e.rms / s)
+        }
+        "max_error" => track().map(|e| e.max_abs),
+        "max" => nonempty(&w).map(|_| w.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
+        "min" => nonempty(&w).map(|_| w.iter().copied().fold(f64::INFINITY, f64::min)),
+        "mean" => nonempty(&w).map(|_| w.iter().sum::<f64>() / w.len() as f64),
+        "final" => y.last().copied().ok_or("no samples".into()),
+        other => Err(format!("unknown metric '{other}' ({METRICS})")),
+    }
+}
+
+fn check_freq(ex: &Experiment, fr: &FrequencyResponse) -> Vec<Check> {
+    ex.acceptance
+        .iter()
+        .map(|a| {
+            let v: Result<f64, String> = match a.metric.as_str() {
+                "peak_db" => fr.peak().map(|p| p.magnitude_db).map_err(|e| e.to_string()),
+                "peak_hz" => fr.peak().map(|p| p.frequency_hz).map_err(|e| e.to_string()),
+                "phase_crossing_hz" => fr
+                    .phase_crossing_hz(a.phase.unwrap_or(-90.0))
+                    .map_err(|e| e.to_string())
+                    .and_then(|o| o.ok_or("the phase does not cross".into())),
+                "bandwidth_hz" => fr
+                    .bandwidth_hz()
+                    .map_err(|e| e.to_string())
+                    .and_then(|o| o.ok_or("no -3 dB crossing in the range".into())),
+                other => Err(format!("unknown frequency metric '{other}' ({METRICS})")),
+            };
+            let (value, note) = match v {
+                Ok(v) => (v, String::new()),
+                Err(e) => (f64::NAN, e),
+            };
+            Check {
+                scenario: ex.name.clone(),
+                metric: a.metric.clone(),
+                value,
+                bound: a.bound_text(),
+                pass: a.holds(value),
+                note,
+            }
+        })
+        .collect()
+}
