@@ -231,6 +231,7 @@ fn cylinder_on_ideal_pressure_source_is_refused_clearly() {
     let model = build(&s).unwrap_or_else(|e| panic!("{e}"));
     let err = compile(&model, &Default::default()).expect_err("derivative causality");
     let msg = err.to_string();
+    eprintln!("ideal source on port A: {msg}");
     assert!(msg.contains("cyl.CA"), "{msg}");
 }
 
