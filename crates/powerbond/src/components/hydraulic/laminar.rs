@@ -10,7 +10,7 @@ pub static LAMINAR: ComponentDef = ComponentDef {
     type_name: "laminar_restriction",
     category: "hydraulic",
     summary: "laminar restriction, p_a - p_b = R q",
-    doc: "A linear R element on a 1-junction between ports `a` and `b`: \
+    doc: "A linear R element on a 1-junction between the port 0-junctions `a` and `b`: \
 `p_a - p_b = R q`, flow positive from a to b. For a pipe of length L and diameter D, \
 Hagen-Poiseuille gives R = 128 mu L / (pi D^4).",
     ports: &[
@@ -43,11 +43,15 @@ Hagen-Poiseuille gives R = 128 mu L / (pi D^4).",
 };
 
 fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
-    ex.element("J", "1", &[("domain", "hydraulic".into())]);
+    ex.element("a", "0", &[("domain", "hydraulic".into())]);
+    ex.element("b", "0", &[]);
+    ex.element("J", "1", &[]);
     ex.element("R", "R", &[("R", ex.p("R"))]);
+    ex.bond("a", "J");
+    ex.bond("J", "b");
     ex.bond("J", "R");
-    ex.port("a", "J");
-    ex.port("b", "J");
+    ex.port("a", "a");
+    ex.port("b", "b");
     let q = ex.q("R.f");
     ex.output("q", &q);
     Ok(())

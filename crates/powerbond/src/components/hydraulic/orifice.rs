@@ -13,7 +13,7 @@ pub static ORIFICE: ComponentDef = ComponentDef {
     doc: "Flow from `a` to `b`: `q = Cd * A * sqrt(2 / rho) * sroot(p_a - p_b, dp_lam)` with \
 the regularised root `sroot(dp, d) = dp / (dp^2 + d^2)^(1/4)`, which tends to \
 sign(dp) sqrt(|dp|) above `dp_lam` and is linear (laminar) below it, so the Jacobian \
-stays finite at zero pressure drop. An MR element on a 1-junction between the ports. \
+stays finite at zero pressure drop. An MR element on a 1-junction between the two port 0-junctions. \
 The input `opening` (0..1) scales the area when given.",
     ports: &[
         PortDef {
@@ -77,11 +77,17 @@ fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
         ex.fluid("rho"),
         ex.p("dp_lam")
     );
-    ex.element("J", "1", &[("domain", "hydraulic".into())]);
+    // Each port is its own 0-junction, so the law follows the port pressures whatever
+    // the direction of the outer bonds.
+    ex.element("a", "0", &[("domain", "hydraulic".into())]);
+    ex.element("b", "0", &[]);
+    ex.element("J", "1", &[]);
     ex.element("R", "MR", &[("flow", law)]);
+    ex.bond("a", "J");
+    ex.bond("J", "b");
     ex.bond("J", "R");
-    ex.port("a", "J");
-    ex.port("b", "J");
+    ex.port("a", "a");
+    ex.port("b", "b");
     let q = ex.q("R.f");
     ex.output("q", &q);
     Ok(())

@@ -11,7 +11,7 @@ pub static PRESSURE_SOURCE: ComponentDef = ComponentDef {
     type_name: "pressure_source",
     category: "hydraulic",
     summary: "ideal pressure source, optionally behind a laminar resistance",
-    doc: "Port `out` is at pressure `P` (an Se element). When `R` is given the source is \
+    doc: "Port `out` (a 0-junction, so any number of bonds and either direction) is at pressure `P` (an Se element). When `R` is given the source is \
 behind a laminar resistance: `p_out = P - R q` (Se and R on a 1-junction). \
 `P` may also be given as an expression of time or signals through the input `p`.",
     ports: &[PortDef {
@@ -54,7 +54,7 @@ pub static TANK: ComponentDef = ComponentDef {
     type_name: "tank",
     category: "hydraulic",
     summary: "reservoir at a constant pressure (default 0 gauge)",
-    doc: "Port `in` is at pressure `P` (default 0): an Se element; flow positive into the \
+    doc: "Port `in` (a 0-junction: any number of bonds) is at pressure `P` (default 0): an Se element; flow positive into the \
 tank. With `R` given, the tank is behind a laminar resistance.",
     ports: &[PortDef {
         name: "in",
@@ -126,19 +126,19 @@ fn expand_source(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
         ex.p("P")
     };
     ex.element("S", "Se", &[("effort", p), ("domain", "hydraulic".into())]);
+    ex.element("out", "0", &[]);
     if ex.given("R") {
         ex.element("J", "1", &[]);
         ex.element("Ri", "R", &[("R", ex.p("R"))]);
         ex.bond("S", "J");
         ex.bond("J", "Ri");
-        ex.port("out", "J");
-        let q = ex.q("J.f");
-        ex.output("q", &q);
+        ex.bond("J", "out");
     } else {
-        ex.port("out", "S");
-        let q = ex.q("S.f");
-        ex.output("q", &q);
+        ex.bond("S", "out");
     }
+    ex.port("out", "out");
+    let q = ex.q("S.f");
+    ex.output("q", &q);
     Ok(())
 }
 
@@ -148,20 +148,20 @@ fn expand_tank(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
         "Se",
         &[("effort", ex.p("P")), ("domain", "hydraulic".into())],
     );
+    ex.element("in", "0", &[]);
     if ex.given("R") {
         ex.element("J", "1", &[]);
         ex.element("Ri", "R", &[("R", ex.p("R"))]);
-        ex.bond("J", "S");
+        ex.bond("in", "J");
         ex.bond("J", "Ri");
-        ex.port("in", "J");
-        let q = ex.q("J.f");
-        ex.output("q", &q);
+        ex.bond("J", "S");
     } else {
-        ex.port("in", "S");
-        // S.f is positive out of the source; into the tank is its negative.
-        let q = format!("-{}", ex.q("S.f"));
-        ex.output("q", &q);
+        ex.bond("in", "S");
     }
+    ex.port("in", "in");
+    // S.f is positive out of the source; into the tank is its negative.
+    let q = format!("-{}", ex.q("S.f"));
+    ex.output("q", &q);
     Ok(())
 }
 
@@ -172,7 +172,9 @@ fn expand_flow(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
         ex.p("Q")
     };
     ex.element("S", "Sf", &[("flow", q), ("domain", "hydraulic".into())]);
-    ex.port("out", "S");
+    ex.element("out", "0", &[]);
+    ex.bond("S", "out");
+    ex.port("out", "out");
     let p = ex.q("S.e");
     ex.output("p", &p);
     Ok(())
