@@ -3,6 +3,9 @@
 //! Exit codes: 0 success; 1 an I/O or internal problem; 2 bad input (model file,
 //! arguments, parameters); 3 the simulation failed (what was computed is still written).
 
+#[allow(dead_code)] // not yet called by a subcommand
+mod plot;
+
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use powerbond::compile::{compile, CompileOptions, System};
