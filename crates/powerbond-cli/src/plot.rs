@@ -299,12 +299,25 @@ pub fn render_png(fig: &Figure) -> Result<Vec<u8>, PlotError> {
     check_figure(fig)?;
     let plan = plan_figure(fig)?;
     let (w, h) = (fig.width, fig.height);
-    let mut buf = vec![0u8; w as usize * h as usize * 3];
+    // Draw at twice the size and average 2x2 blocks: plotters' bitmap lines are not
+    // anti-aliased, the downsampling smooths them (and keeps thin steep lines full width).
+    let ss: u32 = if w as u64 * h as u64 <= 16_000_000 {
+        2
+    } else {
+        1
+    };
+    let (bw, bh) = (w * ss, h * ss);
+    let mut big = vec![0u8; bw as usize * bh as usize * 3];
     {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        draw_figure(&root, fig, &plan)?;
+        let root = BitMapBackend::with_buffer(&mut big, (bw, bh)).into_drawing_area();
+        draw_figure(&root, fig, &plan, (bw, bh))?;
         root.present().map_err(draw_err)?;
     }
+    let buf = if ss == 1 {
+        big
+    } else {
+        downsample2(&big, w as usize, h as usize)
+    };
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, w, h);
@@ -320,6 +333,25 @@ pub fn render_png(fig: &Figure) -> Result<Vec<u8>, PlotError> {
     Ok(out)
 }
 
+/// Average 2x2 pixel blocks of an RGB image of size `2w` x `2h`.
+fn downsample2(big: &[u8], w: usize, h: usize) -> Vec<u8> {
+    let bw = 2 * w;
+    let mut out = vec![0u8; w * h * 3];
+    for y in 0..h {
+        for x in 0..w {
+            for c in 0..3 {
+                let at = |yy: usize, xx: usize| big[(yy * bw + xx) * 3 + c] as u32;
+                let sum = at(2 * y, 2 * x)
+                    + at(2 * y, 2 * x + 1)
+                    + at(2 * y + 1, 2 * x)
+                    + at(2 * y + 1, 2 * x + 1);
+                out[(y * w + x) * 3 + c] = ((sum + 2) / 4) as u8;
+            }
+        }
+    }
+    out
+}
+
 /// Render `fig` to the text of an SVG document.
 pub fn render_svg(fig: &Figure) -> Result<String, PlotError> {
     check_figure(fig)?;
@@ -327,7 +359,7 @@ pub fn render_svg(fig: &Figure) -> Result<String, PlotError> {
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, (fig.width, fig.height)).into_drawing_area();
-        draw_figure(&root, fig, &plan)?;
+        draw_figure(&root, fig, &plan, (fig.width, fig.height))?;
         root.present().map_err(draw_err)?;
     }
     Ok(text)
@@ -432,7 +464,7 @@ pub fn auto_scale(unit: &str, values: &[f64]) -> (f64, String) {
         return (10f64.powi(-exp), format!("{prefix}{base}{rest}"));
     }
     let exp = max.log10().floor() as i32;
-    if max < 1e-3 || max >= 1e4 {
+    if !(1e-3..1e4).contains(&max) {
         let label = if unit.is_empty() {
             format!("10{}", superscript(exp))
         } else {
@@ -508,14 +540,7 @@ struct Ticks {
 /// Returns (step, number of minor intervals per step, power of ten of the step).
 fn nice_step(raw: f64, degrees: bool) -> (f64, usize, i32) {
     if degrees && (7.0..=300.0).contains(&raw) {
-        for (s, m) in [
-            (10.0, 5),
-            (15.0, 3),
-            (30.0, 3),
-            (45.0, 3),
-            (90.0, 3),
-            (180.0, 4),
-        ] {
+        for (s, m) in [(10.0, 5), (15.0, 3), (45.0, 3), (90.0, 3), (180.0, 4)] {
             if s >= raw * 0.9 {
                 return (s, m, 0);
             }
@@ -652,11 +677,20 @@ fn log_ticks(lo: f64, hi: f64, target: usize) -> Ticks {
 // Planning: ranges, ticks, clipped polylines (backend independent)
 // ---------------------------------------------------------------------------------------
 
+/// Points of one unbroken line, in axis space.
+type Polyline = Vec<(f64, f64)>;
+
 #[derive(Debug, Clone)]
 struct AxisPlan {
     lo: f64,
     hi: f64,
     ticks: Ticks,
+    /// Number of labels aimed at.
+    target: usize,
+    /// Degree-friendly steps.
+    degrees: bool,
+    /// The range came from the data (may be widened to make room for a legend).
+    auto: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -801,7 +835,7 @@ fn clip_polyline(
     pts: &[(f64, f64)],
     xr: (f64, f64),
     yr: (f64, f64),
-) -> (Vec<Vec<(f64, f64)>>, Vec<(f64, f64)>) {
+) -> (Vec<Polyline>, Vec<(f64, f64)>) {
     let inside = |p: (f64, f64)| p.0 >= xr.0 && p.0 <= xr.1 && p.1 >= yr.0 && p.1 <= yr.1;
     if pts.len() == 1 {
         return (
@@ -888,7 +922,7 @@ fn plan_figure(fig: &Figure) -> Result<FigurePlan, PlotError> {
         .panels
         .iter()
         .all(|p| p.x_label == first.x_label && p.log_x == first.log_x);
-    let panel_runs: Vec<Vec<Vec<Vec<(f64, f64)>>>> = fig
+    let panel_runs: Vec<Vec<Vec<Polyline>>> = fig
         .panels
         .iter()
         .map(|p| p.series.iter().map(|s| runs(s, p.log_x)).collect())
@@ -918,6 +952,7 @@ fn plan_figure(fig: &Figure) -> Result<FigurePlan, PlotError> {
             None if panel.log_x => (0.0, 1.0),
             None => (0.0, 1.0),
         };
+        let y_auto = !matches!(panel.y_range, Some((a, b)) if a.is_finite() && b.is_finite());
         let (ylo, yhi) = match (panel.y_range, ye) {
             (Some((a, b)), _) if a.is_finite() && b.is_finite() => {
                 pad_range(a, b, 0.0).ok_or_else(|| bad("y range overflows"))?
@@ -976,11 +1011,17 @@ fn plan_figure(fig: &Figure) -> Result<FigurePlan, PlotError> {
                 lo: xlo,
                 hi: xhi,
                 ticks: x_ticks,
+                target: 8,
+                degrees: false,
+                auto: false,
             },
             y: AxisPlan {
                 lo: ylo,
                 hi: yhi,
                 ticks: y_ticks,
+                target: y_target,
+                degrees: is_degrees(&panel.y_label),
+                auto: y_auto,
             },
             series,
             markers,
@@ -1049,14 +1090,15 @@ struct Sizes {
     legend: f64,
     line: u32,
     grid: u32,
+    frame: u32,
     tick_len: i32,
     gap: i32,
 }
 
 impl Sizes {
-    fn for_figure(fig: &Figure) -> Self {
-        let s = (fig.width as f64 / DEFAULT_WIDTH as f64)
-            .min(fig.height as f64 / DEFAULT_HEIGHT as f64)
+    fn for_size((w, h): (u32, u32)) -> Self {
+        let s = (w as f64 / DEFAULT_WIDTH as f64)
+            .min(h as f64 / DEFAULT_HEIGHT as f64)
             .max(0.25);
         let px = |v: f64| (v * s).round().max(1.0);
         Sizes {
@@ -1068,6 +1110,7 @@ impl Sizes {
             legend: px(27.0),
             line: px(3.0) as u32,
             grid: px(1.0) as u32,
+            frame: px(2.0) as u32,
             tick_len: px(9.0) as i32,
             gap: px(22.0) as i32,
         }
@@ -1088,10 +1131,11 @@ fn draw_figure<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &Figure,
     plan: &FigurePlan,
+    size: (u32, u32),
 ) -> Result<(), PlotError> {
-    let z = Sizes::for_figure(fig);
+    let z = Sizes::for_size(size);
     root.fill(&WHITE).map_err(draw_err)?;
-    let (w, h) = (fig.width as i32, fig.height as i32);
+    let (w, h) = (size.0 as i32, size.1 as i32);
 
     let mut top = z.pad;
     if !fig.title.trim().is_empty() {
@@ -1163,23 +1207,76 @@ fn draw_panel<DB: DrawingBackend>(
     x_area_full: i32,
     x_area_bare: i32,
 ) -> Result<(), PlotError> {
+    let (aw, ah) = area.dim_in_pixel();
+    let top = match &panel.title {
+        Some(t) => {
+            area.draw(&Text::new(
+                t.clone(),
+                (aw as i32 / 2, 0),
+                font(z.panel_title).pos(Pos::new(HPos::Center, VPos::Top)),
+            ))
+            .map_err(draw_err)?;
+            (z.panel_title * 1.5) as i32
+        }
+        None => z.gap / 2,
+    };
+    let x_area = if pp.show_x_label {
+        x_area_full
+    } else {
+        x_area_bare
+    };
+    // The plotting rectangle, known before the chart is built.
+    let pw = (aw as i32 - y_area - z.pad).max(1);
+    let ph = (ah as i32 - top - x_area).max(1);
+
+    // Legend: size as plotters lays it out, corner with the least data under it; when
+    // every corner is covered and the y range is automatic, raise the top of the range
+    // so the legend sits above the data.
+    let legend_margin = (z.legend * 0.45) as i32;
+    let legend_sample = (z.legend * 2.6) as i32;
+    let inset = (z.legend * 0.5) as i32;
+    let mut pp = pp.clone();
+    let mut legend_at = None;
+    if pp.series.len() > 1 {
+        let style = font(z.legend);
+        let mut text = MultiLineText::<_, &str>::new((0, 0), &style);
+        for s in &pp.series {
+            text.push_line(s.label.as_str());
+        }
+        let (tw, th) = text
+            .estimate_dimension()
+            .map_err(|e| PlotError::Draw(format!("{e:?}")))?;
+        let (lw, lh) = (
+            tw + legend_sample + 2 * legend_margin,
+            th + 2 * legend_margin,
+        );
+        let fw = (lw + 2 * inset) as f64 / pw as f64;
+        let fh = (lh + 2 * inset) as f64 / ph as f64;
+        let (mut corner, hits) = legend_corner(&pp, fw, fh);
+        if hits > 0 && pp.y.auto && fh < 0.5 {
+            let hi = pp.y.lo + (pp.y.hi - pp.y.lo) / (1.0 - fh);
+            if hi.is_finite() {
+                pp.y.hi = hi;
+                pp.y.ticks = linear_ticks(pp.y.lo, hi, pp.y.target, pp.y.degrees);
+                corner = 0;
+            }
+        }
+        let (x, y) = match corner {
+            0 => (pw - lw - inset, inset),
+            1 => (inset, inset),
+            2 => (pw - lw - inset, ph - lh - inset),
+            _ => (inset, ph - lh - inset),
+        };
+        legend_at = Some(SeriesLabelPosition::Coordinate(x, y));
+    }
+    let pp = &pp;
+
     let mut builder = ChartBuilder::on(area);
     builder
+        .margin_top(top)
         .margin_right(z.pad)
         .y_label_area_size(y_area)
-        .x_label_area_size(if pp.show_x_label {
-            x_area_full
-        } else {
-            x_area_bare
-        });
-    match &panel.title {
-        Some(t) => {
-            builder.caption(t, font(z.panel_title));
-        }
-        None => {
-            builder.margin_top(z.gap / 2);
-        }
-    }
+        .x_label_area_size(x_area);
     let mut chart = builder
         .build_cartesian_2d(TickedAxis::new(&pp.x), TickedAxis::new(&pp.y))
         .map_err(draw_err)?;
@@ -1205,7 +1302,7 @@ fn draw_panel<DB: DrawingBackend>(
     let mut mesh = chart.configure_mesh();
     mesh.bold_line_style(RGBColor(200, 200, 200).stroke_width(z.grid))
         .light_line_style(RGBColor(234, 234, 234).stroke_width(z.grid))
-        .axis_style(frame.stroke_width(z.grid.max(2)))
+        .axis_style(frame.stroke_width(z.frame))
         .set_all_tick_mark_size(z.tick_len)
         .x_labels(1000)
         .y_labels(1000)
@@ -1220,7 +1317,7 @@ fn draw_panel<DB: DrawingBackend>(
     mesh.draw().map_err(draw_err)?;
 
     // Marker lines under the data.
-    let marker_style = RGBColor(90, 90, 90).stroke_width(z.grid.max(2));
+    let marker_style = RGBColor(90, 90, 90).stroke_width(z.frame);
     for (x, label) in &pp.markers {
         chart
             .draw_series(std::iter::once(DashedPathElement::new(
@@ -1330,26 +1427,16 @@ fn draw_panel<DB: DrawingBackend>(
                 (pp.x.lo, pp.y.hi),
                 (pp.x.lo, pp.y.lo),
             ],
-            frame.stroke_width(z.grid.max(2)),
+            frame.stroke_width(z.frame),
         )))
         .map_err(draw_err)?;
 
-    if pp.series.len() > 1 {
-        let (pw, ph) = chart.plotting_area().dim_in_pixel();
-        let widest = pp
-            .series
-            .iter()
-            .map(|s| text_width(area, &s.label, z.legend))
-            .max()
-            .unwrap_or(0);
-        let lw_px = widest as f64 + z.legend * 3.6;
-        let lh_px = pp.series.len() as f64 * z.legend * 1.25 + z.legend;
-        let position = legend_corner(pp, lw_px / pw as f64, lh_px / ph as f64);
+    if let Some(position) = legend_at {
         chart
             .configure_series_labels()
             .position(position)
-            .margin((z.legend * 0.45) as i32)
-            .legend_area_size((z.legend * 2.6) as i32)
+            .margin(legend_margin)
+            .legend_area_size(legend_sample)
             .label_font(font(z.legend))
             .background_style(WHITE.mix(0.92))
             .border_style(RGBColor(150, 150, 150))
@@ -1359,27 +1446,22 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
-/// The plot corner whose legend-sized box covers the least of the drawn data.
-fn legend_corner(pp: &PanelPlan, fw: f64, fh: f64) -> SeriesLabelPosition {
-    let (fw, fh) = (fw + 0.03, fh + 0.05);
+/// The corner (0 upper right, 1 upper left, 2 lower right, 3 lower left) whose box of
+/// `fw` x `fh` (fractions of the plot) covers the least of the drawn data, and how much
+/// data it covers (in samples along the lines).
+fn legend_corner(pp: &PanelPlan, fw: f64, fh: f64) -> (usize, usize) {
     let corners = [
-        (
-            SeriesLabelPosition::UpperRight,
-            1.0 - fw,
-            1.0,
-            1.0 - fh,
-            1.0,
-        ),
-        (SeriesLabelPosition::UpperLeft, 0.0, fw, 1.0 - fh, 1.0),
-        (SeriesLabelPosition::LowerRight, 1.0 - fw, 1.0, 0.0, fh),
-        (SeriesLabelPosition::LowerLeft, 0.0, fw, 0.0, fh),
+        (1.0 - fw, 1.0, 1.0 - fh, 1.0),
+        (0.0, fw, 1.0 - fh, 1.0),
+        (1.0 - fw, 1.0, 0.0, fh),
+        (0.0, fw, 0.0, fh),
     ];
     let mut hits = [0usize; 4];
     let nx = |x: f64| (x - pp.x.lo) / (pp.x.hi - pp.x.lo);
     let ny = |y: f64| (y - pp.y.lo) / (pp.y.hi - pp.y.lo);
     let mut count = |u: f64, v: f64| {
         for (k, c) in corners.iter().enumerate() {
-            if u >= c.1 && u <= c.2 && v >= c.3 && v <= c.4 {
+            if u >= c.0 && u <= c.1 && v >= c.2 && v <= c.3 {
                 hits[k] += 1;
             }
         }
@@ -1406,12 +1488,17 @@ fn legend_corner(pp: &PanelPlan, fw: f64, fh: f64) -> SeriesLabelPosition {
         }
     }
     let best = (0..4).min_by_key(|&k| hits[k]).unwrap_or(0);
-    corners[best].0.clone()
+    (best, hits[best])
 }
 
 // ---------------------------------------------------------------------------------------
 // Builders
 // ---------------------------------------------------------------------------------------
+
+/// A labelled series of values for [`multi`]: `(legend label, values)`.
+pub type NamedSeries = (String, Vec<f64>);
+/// One panel for [`multi`]: `(y label with unit, series)`.
+pub type PanelSpec = (String, Vec<NamedSeries>);
 
 fn scaled(v: &[f64], factor: f64) -> Vec<f64> {
     v.iter().map(|x| x * factor).collect()
@@ -1514,7 +1601,7 @@ pub fn bode(
 /// parentheses at the end of each y label is rescaled with [`auto_scale`]
 /// (`"pressure (Pa)"` with values near 1e7 becomes `"pressure (MPa)"`). Series in a panel
 /// get distinct colours and dash patterns ([`LineStyle::nth`]).
-pub fn multi(title: &str, t: &[f64], panels: Vec<(String, Vec<(String, Vec<f64>)>)>) -> Figure {
+pub fn multi(title: &str, t: &[f64], panels: Vec<PanelSpec>) -> Figure {
     let (tf, tu) = auto_scale("s", t);
     let ts = scaled(t, tf);
     let x_label = join_unit("time t", &tu);
