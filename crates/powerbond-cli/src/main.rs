@@ -3,8 +3,8 @@
 //! Exit codes: 0 success; 1 an I/O or internal problem; 2 bad input (model file,
 //! arguments, parameters); 3 the simulation failed (what was computed is still written).
 
-#[allow(dead_code)] // not yet called by a subcommand
 mod plot;
+mod runner;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -52,6 +52,36 @@ enum Command {
     },
     /// Simulate a model and write its outputs as CSV.
     Simulate(SimArgs),
+    /// Run an experiment file, or every experiment file in a folder: a CSV and plots per
+    /// scenario and a summary of the acceptance figures (summary.csv).
+    Run {
+        /// Experiment file or folder.
+        path: PathBuf,
+        #[command(flatten)]
+        run: RunArgs,
+    },
+    /// Run the six scenarios of the electro-hydraulic shaker (Arvani et al. 2011) from the
+    /// copies built into the binary: valve-bode, valve-step, step, sine, relief, full-circuit.
+    Shaker {
+        #[command(flatten)]
+        run: RunArgs,
+    },
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Output folder for the CSVs, plots and summary.csv.
+    #[arg(long, short, default_value = "out")]
+    out: PathBuf,
+    /// Override a parameter in every scenario: NAME=VALUE ("P_S=210 bar", "valve.Q_N=40 L/min").
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
+    /// Do not draw plots.
+    #[arg(long)]
+    no_plots: bool,
+    /// Print nothing but errors.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(clap::Args)]
@@ -207,6 +237,54 @@ fn run(cli: Cli) -> Result<(), Failure> {
             }
         }
         Command::Simulate(a) => simulate(a)?,
+        Command::Run { path, run } => {
+            let list = runner::from_path(&path).map_err(bad_input)?;
+            run_batch(list, run)?
+        }
+        Command::Shaker { run } => {
+            let list = runner::shaker().map_err(bad_input)?;
+            run_batch(list, run)?
+        }
+    }
+    Ok(())
+}
+
+fn run_batch(
+    list: Vec<(
+        powerbond::experiment::Experiment,
+        Box<dyn powerbond::experiment::ModelSource>,
+    )>,
+    a: RunArgs,
+) -> Result<(), Failure> {
+    let mut set = Vec::new();
+    for s in &a.set {
+        set.push(parse_set(s)?);
+    }
+    let opts = runner::RunOptions {
+        out: a.out,
+        set,
+        plots: !a.no_plots,
+        quiet: a.quiet,
+    };
+    let outcome = runner::run_all(list, &opts)?;
+    if !outcome.failures.is_empty() {
+        let names: Vec<&str> = outcome.failures.iter().map(|(n, _)| n.as_str()).collect();
+        return Err(Failure {
+            code: 3,
+            err: anyhow::anyhow!("scenarios failed: {}", names.join(", ")),
+        });
+    }
+    let failed: Vec<String> = outcome
+        .checks
+        .iter()
+        .filter(|c| !c.pass)
+        .map(|c| format!("{} {}", c.scenario, c.metric))
+        .collect();
+    if !failed.is_empty() {
+        return Err(Failure {
+            code: 4,
+            err: anyhow::anyhow!("acceptance figures failed: {}", failed.join(", ")),
+        });
     }
     Ok(())
 }

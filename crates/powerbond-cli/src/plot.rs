@@ -88,6 +88,7 @@ impl LineStyle {
         }
     }
     /// A dotted line in palette colour `color`.
+    #[allow(dead_code)] // part of the style API; no builder uses it yet
     pub fn dotted(color: usize) -> Self {
         LineStyle {
             dash: Dash::Dotted,

@@ -200,8 +200,16 @@ fn num(map: &SourceMap, v: &SV<'_>, what: &str) -> Result<f64, ModelError> {
         )
     };
     let x = match v.get_ref() {
-        DeValue::Integer(i) => i.as_str().replace('_', "").parse::<f64>().map_err(|_| bad())?,
-        DeValue::Float(f) => f.as_str().replace('_', "").parse::<f64>().map_err(|_| bad())?,
+        DeValue::Integer(i) => i
+            .as_str()
+            .replace('_', "")
+            .parse::<f64>()
+            .map_err(|_| bad())?,
+        DeValue::Float(f) => f
+            .as_str()
+            .replace('_', "")
+            .parse::<f64>()
+            .map_err(|_| bad())?,
         DeValue::String(s) => crate::units::parse_quantity(s)
             .map(|q| q.value)
             .map_err(|e| err(map, v.span().start, ErrorKind::Unit, format!("{what}: {e}")))?,
@@ -354,7 +362,13 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
                     match kk.get_ref().as_ref() {
                         "columns" => ex.columns = strings(&map, vv, "columns")?,
                         other => {
-                            return Err(unknown(&map, kk.span().start, other, "[outputs]", "columns"))
+                            return Err(unknown(
+                                &map,
+                                kk.span().start,
+                                other,
+                                "[outputs]",
+                                "columns",
+                            ))
                         }
                     }
                 }
@@ -555,7 +569,10 @@ fn read_acceptance(map: &SourceMap, v: &SV<'_>) -> Result<Acceptance, ModelError
             map,
             v.span().start,
             ErrorKind::Missing,
-            format!("the acceptance bound on {} needs min, max or target", a.metric),
+            format!(
+                "the acceptance bound on {} needs min, max or target",
+                a.metric
+            ),
         ));
     }
     if a.target.is_some() && a.tol.is_none() && a.tol_percent.is_none() {
@@ -563,7 +580,10 @@ fn read_acceptance(map: &SourceMap, v: &SV<'_>) -> Result<Acceptance, ModelError
             map,
             v.span().start,
             ErrorKind::Missing,
-            format!("the acceptance bound on {} has a target but no tol or tol_percent", a.metric),
+            format!(
+                "the acceptance bound on {} has a target but no tol or tol_percent",
+                a.metric
+            ),
         ));
     }
     Ok(a)
@@ -696,14 +716,32 @@ pub fn run(
             inputs,
         },
     )
-    .map_err(|e| ModelError::new(ErrorKind::Expression, Loc { file: name.clone(), line: 0, col: 0 }, e.to_string()))?;
+    .map_err(|e| {
+        ModelError::new(
+            ErrorKind::Expression,
+            Loc {
+                file: name.clone(),
+                line: 0,
+                col: 0,
+            },
+            e.to_string(),
+        )
+    })?;
     let method: Method = ex
         .solver
         .clone()
         .unwrap_or_else(|| model.sim.solver.clone())
         .parse()
         .map_err(|e: crate::solve::SolveError| {
-            ModelError::new(ErrorKind::UnknownName, Loc { file: ex.file.clone(), line: 0, col: 0 }, e.to_string())
+            ModelError::new(
+                ErrorKind::UnknownName,
+                Loc {
+                    file: ex.file.clone(),
+                    line: 0,
+                    col: 0,
+                },
+                e.to_string(),
+            )
         })?;
     let opts = SolverOptions {
         method,
@@ -734,7 +772,11 @@ pub fn run(
                     let k = sim.names.iter().position(|n| n == c).ok_or_else(|| {
                         ModelError::new(
                             ErrorKind::UnknownName,
-                            Loc { file: ex.file.clone(), line: 0, col: 0 },
+                            Loc {
+                                file: ex.file.clone(),
+                                line: 0,
+                                col: 0,
+                            },
                             format!(
                                 "column '{c}' is not an output of the model (outputs: {})",
                                 sim.names.join(", ")
@@ -868,8 +910,12 @@ fn time_metric(a: &Acceptance, sim: &SimResult, completed: bool) -> Result<f64, 
     };
     match a.metric.as_str() {
         "overshoot_percent" => step().map(|m| m.overshoot_percent),
-        "settling_time_2" => step()?.settling_time_2.ok_or("does not settle within 2 %".into()),
-        "settling_time_5" => step()?.settling_time_5.ok_or("does not settle within 5 %".into()),
+        "settling_time_2" => step()?
+            .settling_time_2
+            .ok_or("does not settle within 2 %".into()),
+        "settling_time_5" => step()?
+            .settling_time_5
+            .ok_or("does not settle within 5 %".into()),
         "rise_time" => step()?.rise_time.ok_or("does not reach 90 %".into()),
         "steady_state_error" => step()?
             .steady_state_error

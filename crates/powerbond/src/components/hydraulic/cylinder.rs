@@ -29,8 +29,9 @@ Flows at `A` and `B` are positive into the chambers. A force bonded into `rod`
 
 `beta` and `p_vap` come from the fluid. The effective bulk modulus falls towards zero at
 the vapour pressure, so the pressure cannot be pulled far below `p_vap`; the floor
-`s_min` (default 1 Pa) keeps the capacitance `V/beta_e` finite there
-(`beta_e(p_vap) = beta s_min/(s_min + p_knee)`, 1.5e4 Pa with the defaults).
+`s_min` (default 1e-3 Pa) keeps the capacitance `V/beta_e` finite there
+(`beta_e(p_vap) = beta s_min/(s_min + p_knee)`, 15 Pa with the defaults), so a
+cavitating chamber stays within a fraction of a pascal of `p_vap` and can refill.
 `p_knee = 0` gives the constant `beta` of the paper. The volumes are floored at 1 % of
 the dead volume (reached only far beyond the end stops).
 
@@ -171,7 +172,7 @@ project's assumed defaults (spec section 3)."#,
             name: "s_min",
             unit: "Pa",
             dim: Dimension::PRESSURE,
-            default: Some("1 Pa"),
+            default: Some("1e-3 Pa"),
             description: "floor of p - p_vap in beta_e (keeps the capacitance finite)",
         },
         ParamDef {

@@ -1,0 +1,362 @@
+//! `powerbond run` and `powerbond shaker`: run experiment files, write a CSV and plots per
+//! scenario and a summary of the acceptance figures.
+
+use crate::plot;
+use anyhow::Context;
+use powerbond::experiment::{
+    self, Check, EmbeddedSource, Experiment, ExperimentResult, FileSource, ModelSource,
+};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The shaker scenarios and models, embedded so `powerbond shaker` runs from any folder.
+pub static SHAKER_FILES: &[(&str, &str)] = &[
+    (
+        "simplified.toml",
+        include_str!("../../../examples/shaker/simplified.toml"),
+    ),
+    (
+        "full_circuit.toml",
+        include_str!("../../../examples/shaker/full_circuit.toml"),
+    ),
+    (
+        "valve_rig.toml",
+        include_str!("../../../examples/shaker/valve_rig.toml"),
+    ),
+];
+
+/// The shaker experiments in the order of spec section 8.
+pub static SHAKER_EXPERIMENTS: &[(&str, &str)] = &[
+    (
+        "valve-bode.toml",
+        include_str!("../../../examples/shaker/valve-bode.toml"),
+    ),
+    (
+        "valve-step.toml",
+        include_str!("../../../examples/shaker/valve-step.toml"),
+    ),
+    (
+        "step.toml",
+        include_str!("../../../examples/shaker/step.toml"),
+    ),
+    (
+        "sine.toml",
+        include_str!("../../../examples/shaker/sine.toml"),
+    ),
+    (
+        "relief.toml",
+        include_str!("../../../examples/shaker/relief.toml"),
+    ),
+    (
+        "full-circuit.toml",
+        include_str!("../../../examples/shaker/full-circuit.toml"),
+    ),
+];
+
+/// Options of a run.
+pub struct RunOptions {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Parameter overrides.
+    pub set: Vec<(String, String)>,
+    /// Draw plots.
+    pub plots: bool,
+    /// Print nothing but errors.
+    pub quiet: bool,
+}
+
+/// How a batch ended.
+pub struct Outcome {
+    /// Every checked bound.
+    pub checks: Vec<Check>,
+    /// Scenarios whose run failed (name, message).
+    pub failures: Vec<(String, String)>,
+}
+
+fn unit_of(col: &str) -> &'static str {
+    match col {
+        "r" | "x" => "m",
+        "v" => "m/s",
+        c if c.starts_with("p_") => "Pa",
+        c if c.starts_with("q_") => "m^3/s",
+        "i_coil" => "A",
+        _ => "-",
+    }
+}
+
+fn label_of(col: &str) -> String {
+    let name = match col {
+        "r" => "reference r".to_string(),
+        "x" => "position x".to_string(),
+        "v" => "velocity v".to_string(),
+        c if c.starts_with("p_") => "pressure".to_string(),
+        c if c.starts_with("q_") => "flow".to_string(),
+        "x_v" => "spool x_v".to_string(),
+        "u" => "control u".to_string(),
+        c => c.to_string(),
+    };
+    format!("{name} ({})", unit_of(col))
+}
+
+/// Run a list of experiments.
+pub fn run_all(
+    list: Vec<(Experiment, Box<dyn ModelSource>)>,
+    opts: &RunOptions,
+) -> anyhow::Result<Outcome> {
+    std::fs::create_dir_all(&opts.out)
+        .with_context(|| format!("creating the output folder {}", opts.out.display()))?;
+    let mut out = Outcome {
+        checks: Vec::new(),
+        failures: Vec::new(),
+    };
+    for (ex, source) in list {
+        if !opts.quiet {
+            eprintln!("running {} ({})", ex.name, ex.description);
+        }
+        let res = match experiment::run(&ex, source.as_ref(), &opts.set) {
+            Ok(r) => r,
+            Err(e) => {
+                out.failures.push((ex.name.clone(), e.to_string()));
+                eprintln!("error: {}: {e}", ex.name);
+                continue;
+            }
+        };
+        write_outputs(&res, opts)?;
+        if let Some(e) = &res.error {
+            eprintln!("error: {}: {e}", ex.name);
+            out.failures.push((ex.name.clone(), e.clone()));
+        }
+        if !opts.quiet {
+            eprintln!("  done in {:.2} s", res.seconds);
+        }
+        out.checks.extend(res.checks);
+    }
+    let summary = summary_csv(&out.checks);
+    std::fs::write(opts.out.join("summary.csv"), summary)
+        .with_context(|| format!("writing {}", opts.out.join("summary.csv").display()))?;
+    if !opts.quiet {
+        print!("{}", summary_table(&out.checks));
+        println!("written to {}", opts.out.display());
+    }
+    Ok(out)
+}
+
+fn write_outputs(res: &ExperimentResult, opts: &RunOptions) -> anyhow::Result<()> {
+    let name = &res.experiment.name;
+    let csv = opts.out.join(format!("{name}.csv"));
+    if let Some(sim) = &res.sim {
+        let mut f =
+            std::fs::File::create(&csv).with_context(|| format!("creating {}", csv.display()))?;
+        sim.write_csv(&mut f)
+            .with_context(|| format!("writing {}", csv.display()))?;
+        if opts.plots && !sim.t.is_empty() {
+            let fig = time_figure(res);
+            draw(&fig, &opts.out, name)?;
+        }
+    }
+    if let Some(fr) = &res.freq {
+        std::fs::write(&csv, fr.to_csv()).with_context(|| format!("writing {}", csv.display()))?;
+        if opts.plots {
+            let markers: Vec<(f64, &str)> = res
+                .experiment
+                .plot
+                .markers
+                .iter()
+                .map(|(f, l)| (*f, l.as_str()))
+                .collect();
+            let fig = plot::bode(
+                &format!("{name}: {}", res.experiment.description),
+                &fr.frequency_hz,
+                &fr.magnitude_db,
+                &fr.phase_deg,
+                &markers,
+            );
+            draw(&fig, &opts.out, name)?;
+        }
+    }
+    Ok(())
+}
+
+fn draw(fig: &plot::Figure, dir: &Path, name: &str) -> anyhow::Result<()> {
+    let png = dir.join(format!("{name}.png"));
+    let svg = dir.join(format!("{name}.svg"));
+    plot::write_png(fig, &png).with_context(|| format!("drawing {}", png.display()))?;
+    plot::write_svg(fig, &svg).with_context(|| format!("drawing {}", svg.display()))?;
+    Ok(())
+}
+
+fn time_figure(res: &ExperimentResult) -> plot::Figure {
+    let ex = &res.experiment;
+    let sim = res.sim.as_ref().expect("time figure of a time experiment");
+    let title = format!("{}: {}", ex.name, ex.description);
+    let col = |c: &Option<String>| c.as_ref().and_then(|c| sim.column(c));
+    let mut fig = match (&ex.plot.position, col(&ex.plot.position)) {
+        (Some(_), Some(pos)) => {
+            let reference = col(&ex.plot.reference);
+            let control = col(&ex.plot.control).unwrap_or_else(|| vec![0.0; pos.len()]);
+            plot::time_response(&title, &sim.t, reference.as_deref(), &pos, &control)
+        }
+        _ => plot::Figure::new(&title),
+    };
+    let specs: Vec<plot::PanelSpec> = ex
+        .plot
+        .panels
+        .iter()
+        .map(|cols| {
+            let first = cols.first().map(String::as_str).unwrap_or("");
+            (
+                label_of(first),
+                cols.iter()
+                    .filter_map(|c| sim.column(c).map(|v| (c.clone(), v)))
+                    .collect(),
+            )
+        })
+        .collect();
+    if !specs.is_empty() {
+        let extra = plot::multi(&title, &sim.t, specs);
+        fig.panels.extend(extra.panels);
+    }
+    if fig.panels.is_empty() {
+        let all: Vec<plot::PanelSpec> = sim
+            .names
+            .iter()
+            .map(|n| {
+                (
+                    label_of(n),
+                    vec![(n.clone(), sim.column(n).unwrap_or_default())],
+                )
+            })
+            .collect();
+        fig = plot::multi(&title, &sim.t, all);
+    }
+    let n = fig.panels.len() as u32;
+    if n > 2 {
+        fig.height = 450 * n;
+    }
+    fig
+}
+
+fn fmt_value(v: f64) -> String {
+    if !v.is_finite() {
+        return "n/a".into();
+    }
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{v:.4e}")
+    } else {
+        format!("{v:.5}")
+    }
+}
+
+/// The summary as CSV.
+pub fn summary_csv(checks: &[Check]) -> String {
+    let mut s = String::from("scenario,metric,value,bound,result,note\n");
+    for c in checks {
+        let _ = writeln!(
+            s,
+            "{},{},{},\"{}\",{},\"{}\"",
+            c.scenario,
+            c.metric,
+            c.value,
+            c.bound,
+            if c.pass { "PASS" } else { "FAIL" },
+            c.note.replace('"', "'")
+        );
+    }
+    s
+}
+
+/// The summary as an aligned table.
+pub fn summary_table(checks: &[Check]) -> String {
+    let w0 = checks
+        .iter()
+        .map(|c| c.scenario.len())
+        .max()
+        .unwrap_or(8)
+        .max(8);
+    let w1 = checks
+        .iter()
+        .map(|c| c.metric.len())
+        .max()
+        .unwrap_or(6)
+        .max(6);
+    let w3 = checks
+        .iter()
+        .map(|c| c.bound.chars().count())
+        .max()
+        .unwrap_or(5)
+        .max(5);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "\n{:w0$}  {:w1$}  {:>12}  {:w3$}  result",
+        "scenario", "metric", "value", "bound"
+    );
+    for c in checks {
+        let pad = w3 - c.bound.chars().count().min(w3);
+        let _ = writeln!(
+            s,
+            "{:w0$}  {:w1$}  {:>12}  {}{}  {}{}",
+            c.scenario,
+            c.metric,
+            fmt_value(c.value),
+            c.bound,
+            " ".repeat(pad),
+            if c.pass { "PASS" } else { "FAIL" },
+            if c.note.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", c.note)
+            }
+        );
+    }
+    let passed = checks.iter().filter(|c| c.pass).count();
+    let _ = writeln!(s, "{passed} passed, {} failed", checks.len() - passed);
+    s
+}
+
+/// Experiments from a file or every experiment file in a folder.
+pub fn from_path(path: &Path) -> anyhow::Result<Vec<(Experiment, Box<dyn ModelSource>)>> {
+    let files: Vec<PathBuf> = if path.is_dir() {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(path)
+            .with_context(|| format!("reading {}", path.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        v.sort();
+        v
+    } else {
+        vec![path.to_path_buf()]
+    };
+    let mut list: Vec<(Experiment, Box<dyn ModelSource>)> = Vec::new();
+    for f in files {
+        let bytes = std::fs::read(&f).with_context(|| format!("reading {}", f.display()))?;
+        let name = f.display().to_string();
+        let text = powerbond::model::text_of(&name, &bytes)?;
+        // In a folder, model files sit beside the experiments: take only experiments.
+        if path.is_dir() && !text.contains("[experiment]") {
+            continue;
+        }
+        let ex = experiment::read_experiment_str(&name, text)?;
+        let dir = f.parent().map(Path::to_path_buf).unwrap_or_default();
+        list.push((ex, Box::new(FileSource { dir })));
+    }
+    if list.is_empty() {
+        anyhow::bail!("no experiment files in {}", path.display());
+    }
+    Ok(list)
+}
+
+/// The embedded shaker experiments.
+pub fn shaker() -> anyhow::Result<Vec<(Experiment, Box<dyn ModelSource>)>> {
+    SHAKER_EXPERIMENTS
+        .iter()
+        .map(|(name, text)| {
+            let ex = experiment::read_experiment_str(&format!("(embedded) {name}"), text)?;
+            let src: Box<dyn ModelSource> = Box::new(EmbeddedSource {
+                files: SHAKER_FILES,
+            });
+            Ok((ex, src))
+        })
+        .collect()
+}
