@@ -266,7 +266,18 @@ fn run_batch(
         plots: !a.no_plots,
         quiet: a.quiet,
     };
-    let outcome = runner::run_all(list, &opts)?;
+    let outcome = runner::run_all(list, &opts).map_err(bad_input)?;
+    if !outcome.input_errors.is_empty() {
+        let names: Vec<&str> = outcome
+            .input_errors
+            .iter()
+            .map(|(n, _)| n.as_str())
+            .collect();
+        return Err(bad_input(anyhow::anyhow!(
+            "scenarios with bad input: {}",
+            names.join(", ")
+        )));
+    }
     if !outcome.failures.is_empty() {
         let names: Vec<&str> = outcome.failures.iter().map(|(n, _)| n.as_str()).collect();
         return Err(Failure {

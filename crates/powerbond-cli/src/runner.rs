@@ -71,6 +71,8 @@ pub struct Outcome {
     pub checks: Vec<Check>,
     /// Scenarios whose run failed (name, message).
     pub failures: Vec<(String, String)>,
+    /// Scenarios that could not start: bad model or experiment (name, message).
+    pub input_errors: Vec<(String, String)>,
 }
 
 fn unit_of(col: &str) -> &'static str {
@@ -108,15 +110,39 @@ pub fn run_all(
     let mut out = Outcome {
         checks: Vec::new(),
         failures: Vec::new(),
+        input_errors: Vec::new(),
     };
-    for (ex, source) in list {
+    // An override applies to the scenarios whose model has that parameter; one that no
+    // scenario has is a mistake.
+    let mut names = Vec::new();
+    for (ex, source) in &list {
+        names.push(experiment::model_param_names(ex, source.as_ref())?);
+    }
+    for (k, _) in &opts.set {
+        if !names.iter().any(|n| n.contains(k)) {
+            anyhow::bail!(
+                "--set {k}: unknown parameter '{k}' (no scenario's model has it; e.g. {})",
+                names
+                    .first()
+                    .map(|n| n.iter().take(12).cloned().collect::<Vec<_>>().join(", "))
+                    .unwrap_or_default()
+            );
+        }
+    }
+    for ((ex, source), params) in list.into_iter().zip(names) {
+        let set: Vec<(String, String)> = opts
+            .set
+            .iter()
+            .filter(|(k, _)| params.contains(k))
+            .cloned()
+            .collect();
         if !opts.quiet {
             eprintln!("running {} ({})", ex.name, ex.description);
         }
-        let res = match experiment::run(&ex, source.as_ref(), &opts.set) {
+        let res = match experiment::run(&ex, source.as_ref(), &set) {
             Ok(r) => r,
             Err(e) => {
-                out.failures.push((ex.name.clone(), e.to_string()));
+                out.input_errors.push((ex.name.clone(), e.to_string()));
                 eprintln!("error: {}: {e}", ex.name);
                 continue;
             }

@@ -692,7 +692,22 @@ impl ModelSource for EmbeddedSource {
     }
 }
 
-/// Extra overrides from the command line, applied after the experiment's own.
+/// The parameter names of an experiment's model (after component expansion).
+pub fn model_param_names(
+    ex: &Experiment,
+    source: &dyn ModelSource,
+) -> Result<Vec<String>, ModelError> {
+    let (text, name) = source.model_text(&ex.model)?;
+    let mut spec = crate::model::read_model_str(&name, &text)?;
+    for (k, v) in &ex.set {
+        spec.set(k, v);
+    }
+    let model = crate::model::build(&spec)?;
+    Ok(model.params.iter().map(|p| p.name.clone()).collect())
+}
+
+/// Run an experiment; `extra_set` are overrides from the command line, applied after the
+/// experiment's own.
 pub fn run(
     ex: &Experiment,
     source: &dyn ModelSource,
