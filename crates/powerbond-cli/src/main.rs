@@ -165,10 +165,24 @@ fn compile_model(model: &Model, energy: bool) -> Result<System, Failure> {
             ..Default::default()
         },
     )
-    .map_err(|e| bad_input(anyhow::anyhow!("{}: {e}", model_place(model))))
+    .map_err(|e| bad_input(anyhow::anyhow!("{}: {e}", error_place(model, &e))))
 }
 
-fn model_place(model: &Model) -> String {
+/// The place of a compile error: the declaration of the first element it names.
+fn error_place(model: &Model, e: &powerbond::compile::CompileError) -> String {
+    for name in e.elements() {
+        let name = name.strip_prefix("bond ").unwrap_or(&name);
+        if let Some(el) = model.elements.iter().find(|x| x.name == name) {
+            if el.loc.line > 0 {
+                return el.loc.to_string();
+            }
+        }
+        if let Some(s) = model.signals.iter().find(|s| s.block == name) {
+            if s.loc.line > 0 {
+                return s.loc.to_string();
+            }
+        }
+    }
     model
         .elements
         .first()

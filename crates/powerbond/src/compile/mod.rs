@@ -69,6 +69,43 @@ pub enum CompileError {
     Internal(String),
 }
 
+impl CompileError {
+    /// The elements (or signal blocks) the error is about, most relevant first.
+    pub fn elements(&self) -> Vec<String> {
+        use causality::{CausalityError as C, ConflictSite};
+        let site = |s: &ConflictSite| match s {
+            ConflictSite::Node { name, .. } => vec![name.clone()],
+            ConflictSite::Bond { .. } => vec![],
+        };
+        match self {
+            CompileError::Causality(c) => match c {
+                C::Conflict { site: s, elements, .. } => {
+                    let mut v = elements.clone();
+                    v.extend(site(s));
+                    v
+                }
+                C::BadArity { node, .. } => vec![node.clone()],
+                C::SelfLoop { node, .. } => vec![node.clone()],
+                C::BadBondEnd { .. } => vec![],
+                C::Unassignable {
+                    element, elements, ..
+                } => {
+                    let mut v = vec![element.clone()];
+                    v.extend(elements.iter().cloned());
+                    v
+                }
+            },
+            CompileError::DerivativeNonlinear { element, .. } => {
+                element.split(", ").map(str::to_string).collect()
+            }
+            CompileError::NonlinearLoop { elements, .. }
+            | CompileError::SingularLoop { elements, .. } => elements.clone(),
+            CompileError::SignalLoop { blocks } => blocks.clone(),
+            CompileError::UnknownInput { .. } | CompileError::Internal(_) => vec![],
+        }
+    }
+}
+
 /// Options of [`compile`].
 #[derive(Clone, Debug, Default)]
 pub struct CompileOptions {
