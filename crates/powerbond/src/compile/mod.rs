@@ -79,7 +79,9 @@ impl CompileError {
         };
         match self {
             CompileError::Causality(c) => match c {
-                C::Conflict { site: s, elements, .. } => {
+                C::Conflict {
+                    site: s, elements, ..
+                } => {
                     let mut v = elements.clone();
                     v.extend(site(s));
                     v

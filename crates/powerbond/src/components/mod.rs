@@ -156,6 +156,25 @@ impl<'a> Expansion<'a> {
         self.given.iter().any(|g| g == param)
     }
 
+    /// The value given for an input as written (a list for list-valued inputs).
+    pub fn raw_input(&self, name: &str) -> Option<&Spanned> {
+        self.inputs.get(name)
+    }
+
+    /// Add an inner signal block with values as written (lists for tables).
+    pub fn block_values(&mut self, local: &str, type_name: &str, fields: Vec<(&str, Spanned)>) {
+        let mut it = self.item(local, type_name, &[]);
+        it.fields = fields
+            .into_iter()
+            .map(|(k, v)| Field {
+                key: k.into(),
+                key_loc: self.loc.clone(),
+                value: v,
+            })
+            .collect();
+        self.spec.blocks.push(it);
+    }
+
     /// True when a signal input was given.
     pub fn has_input(&self, name: &str) -> bool {
         self.inputs.contains_key(name)

@@ -10,4 +10,5 @@ pub static ALL: &[&ComponentDef] = &[
     &pid::PID,
     &reference::REFERENCE_STEP,
     &reference::REFERENCE_SINE,
+    &reference::REFERENCE_TABLE,
 ];

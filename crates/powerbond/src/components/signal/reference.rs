@@ -1,7 +1,7 @@
 //! Reference generators with exact time derivatives (for the controller feedforward).
 
 use crate::components::{ComponentDef, Expansion, ParamDef, SignalDef};
-use crate::model::ModelError;
+use crate::model::{ErrorKind, ModelError, Spanned, Value};
 use crate::units::Dimension;
 
 const OUTPUTS: &[SignalDef] = &[
@@ -175,5 +175,139 @@ fn expand_sine(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
     ex.output("r", &format!("{off} + {a} * sin{arg}"));
     ex.output("r_dot", &format!("{a} * {w} * cos{arg}"));
     ex.output("r_ddot", &format!("-{a} * {w} * {w} * sin{arg}"));
+    Ok(())
+}
+
+/// `reference_table`: a reference given as a time table, linear between the points.
+pub static REFERENCE_TABLE: ComponentDef = ComponentDef {
+    type_name: "reference_table",
+    category: "signal",
+    summary: "reference from a time table (linear interpolation), with its slope",
+    doc: "Outputs `r`, linear interpolation of `values` over `times` (s, strictly \
+increasing), held at the end values outside; `r_dot`, the slope of the current segment \
+(piecewise constant); `r_ddot` = 0 (the slope jumps at the points are not represented). \
+`times` and `values` are lists of numbers or quantities, e.g. \
+`times = [0, 0.5, 1.0]`, `values = [\"0.15 m\", \"0.2 m\", \"0.2 m\"]`.",
+    ports: &[],
+    params: &[],
+    inputs: &[
+        SignalDef {
+            name: "times",
+            unit: "s",
+            description: "table times (list)",
+        },
+        SignalDef {
+            name: "values",
+            unit: "m",
+            description: "table values (list)",
+        },
+    ],
+    outputs: &[
+        SignalDef {
+            name: "r",
+            unit: "m",
+            description: "reference",
+        },
+        SignalDef {
+            name: "r_dot",
+            unit: "m/s",
+            description: "slope of the current segment",
+        },
+        SignalDef {
+            name: "r_ddot",
+            unit: "m/s^2",
+            description: "0",
+        },
+    ],
+    uses_fluid: false,
+    expand: expand_table,
+};
+
+fn list_numbers(ex: &Expansion<'_>, name: &str) -> Result<Vec<f64>, ModelError> {
+    let v = ex.raw_input(name).ok_or_else(|| {
+        ex.error(
+            ErrorKind::Missing,
+            format!(
+                "component '{}' (reference_table) needs the list '{name}'",
+                ex.name
+            ),
+        )
+    })?;
+    let Value::List(items) = &v.value else {
+        return Err(ModelError::new(
+            ErrorKind::Type,
+            v.loc.clone(),
+            format!("component '{}': '{name}' must be a list", ex.name),
+        ));
+    };
+    items
+        .iter()
+        .map(|it| match &it.value {
+            Value::Number(x) => Ok(*x),
+            Value::Text(s) => crate::units::parse_quantity(s)
+                .map(|q| q.value)
+                .map_err(|e| {
+                    ModelError::new(
+                        ErrorKind::Unit,
+                        it.loc.clone(),
+                        format!("component '{}', {name}: {e}", ex.name),
+                    )
+                }),
+            _ => Err(ModelError::new(
+                ErrorKind::Type,
+                it.loc.clone(),
+                format!("component '{}': '{name}' must hold numbers", ex.name),
+            )),
+        })
+        .collect()
+}
+
+fn expand_table(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
+    let t = list_numbers(ex, "times")?;
+    let v = list_numbers(ex, "values")?;
+    if t.len() != v.len() || t.len() < 2 {
+        return Err(ex.error(
+            ErrorKind::Type,
+            format!(
+                "component '{}': times and values need the same length, at least 2 ({} and {})",
+                ex.name,
+                t.len(),
+                v.len()
+            ),
+        ));
+    }
+    if t.windows(2).any(|w| w[1] <= w[0]) || t.iter().chain(&v).any(|x| !x.is_finite()) {
+        return Err(ex.error(
+            ErrorKind::NonPhysical,
+            format!(
+                "component '{}': times must be finite and strictly increasing",
+                ex.name
+            ),
+        ));
+    }
+    let list = |xs: &[f64]| {
+        Spanned::new(Value::List(
+            xs.iter().map(|&x| Spanned::new(Value::Number(x))).collect(),
+        ))
+    };
+    ex.block_values("r", "table", vec![("x", list(&t)), ("y", list(&v))]);
+    // The slope as a table with two points per segment just inside its ends.
+    let (mut st, mut sv) = (Vec::new(), Vec::new());
+    for k in 1..t.len() {
+        let s = (v[k] - v[k - 1]) / (t[k] - t[k - 1]);
+        let eps = (t[k] - t[k - 1]) * 1e-9;
+        st.push(t[k - 1] + eps);
+        sv.push(s);
+        st.push(t[k] - eps);
+        sv.push(s);
+    }
+    // zero slope outside the table
+    st.insert(0, t[0] - 1e-9 * (t[1] - t[0]).abs().max(1e-12));
+    sv.insert(0, 0.0);
+    let last = *t.last().unwrap_or(&0.0);
+    st.push(last + 1e-9 * (t[t.len() - 1] - t[t.len() - 2]).abs().max(1e-12));
+    sv.push(0.0);
+    ex.block_values("r_dot", "table", vec![("x", list(&st)), ("y", list(&sv))]);
+    ex.output("r_ddot", "0");
     Ok(())
 }
