@@ -3,6 +3,7 @@
 //! Exit codes: 0 success; 1 an I/O or internal problem; 2 bad input (model file,
 //! arguments, parameters); 3 the simulation failed (what was computed is still written).
 
+mod analysis_cmd;
 mod plot;
 mod runner;
 
@@ -66,6 +67,17 @@ enum Command {
         #[command(flatten)]
         run: RunArgs,
     },
+    /// Linearise about an operating point (initial state, steady state or a simulated time):
+    /// print A, B, C, D with row and column names, the operating point and the poles, or
+    /// write them as CSV, MATLAB or Python.
+    Linearize(analysis_cmd::LinearizeArgs),
+    /// Frequency response of one output to one input about an operating point: write
+    /// frequency_hz,magnitude_db,phase_deg as CSV and print the peak, the -3 dB bandwidth, the
+    /// -90 deg frequency, gain and phase margins and the poles.
+    Bode(analysis_cmd::BodeArgs),
+    /// Step-response and tracking metrics of a column of a CSV written by simulate or run:
+    /// rise time, 2 % and 5 % settling, overshoot, steady-state and tracking error.
+    Metrics(analysis_cmd::MetricsArgs),
 }
 
 #[derive(clap::Args)]
@@ -245,6 +257,9 @@ fn run(cli: Cli) -> Result<(), Failure> {
             let list = runner::shaker().map_err(bad_input)?;
             run_batch(list, run)?
         }
+        Command::Linearize(a) => analysis_cmd::linearize(a)?,
+        Command::Bode(a) => analysis_cmd::bode(a)?,
+        Command::Metrics(a) => analysis_cmd::metrics(a)?,
     }
     Ok(())
 }

@@ -1,0 +1,1158 @@
+//! `powerbond linearize`, `powerbond bode` and `powerbond metrics`: linear analysis about an
+//! operating point and time-domain metrics of a CSV written by `simulate` or `run`.
+//!
+//! Exit codes as for the other commands: 2 for bad input (unknown input or output names,
+//! a malformed CSV, a missing column), 3 when the analysis itself fails (no steady state,
+//! a failed simulation to the operating point, a pole on the imaginary axis).
+
+use crate::{bad_input, load_with, model_place, plot, Failure};
+use anyhow::{anyhow, Context};
+use powerbond::analysis::{self, AnalysisError, LinearModel, Matrix, Mode};
+use powerbond::compile::{compile, CompileOptions, System};
+use powerbond::graph::Model;
+use powerbond::solve::{Method, SolverOptions};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Where to linearise.
+#[derive(Clone, Debug, PartialEq)]
+pub enum At {
+    /// The model's initial state at its start time.
+    Initial,
+    /// A steady state found by Newton from the initial state.
+    Steady,
+    /// The state at this time (s) of a simulation from the initial state.
+    Time(f64),
+}
+
+fn parse_at(s: &str) -> Result<At, String> {
+    let v = s.trim();
+    match v {
+        "initial" => return Ok(At::Initial),
+        "steady" => return Ok(At::Steady),
+        _ => {}
+    }
+    if let Some(rest) = v.strip_prefix("t=") {
+        let num = rest.trim();
+        let num = num.strip_suffix('s').map(str::trim_end).unwrap_or(num);
+        if let Ok(t) = num.parse::<f64>() {
+            if t.is_finite() {
+                return Ok(At::Time(t));
+            }
+        }
+        return Err(format!(
+            "'{s}': the time after 't=' must be a finite number of seconds, e.g. t=0.5"
+        ));
+    }
+    Err(format!(
+        "'{s}': expected initial, steady or t=T (T in s, e.g. t=0.5)"
+    ))
+}
+
+/// The operating point and the model options shared by `linearize` and `bode`.
+#[derive(clap::Args)]
+pub struct OperatingPointArgs {
+    /// Model file (TOML).
+    pub file: PathBuf,
+    /// Operating point: `initial` (the initial state at the start time), `steady` (a steady
+    /// state found by Newton from the initial state, inputs at zero) or `t=T` (the state at
+    /// time T in s of a simulation with the model's [simulation] settings).
+    #[arg(long, default_value = "initial", value_name = "initial|steady|t=T", value_parser = parse_at)]
+    pub at: At,
+    /// Override a parameter: NAME=VALUE, the value with an optional unit ("R=2 kOhm").
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Output format of `linearize`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Readable tables (with --out: PREFIX.txt).
+    Text,
+    /// One CSV per matrix: PREFIX_A.csv, PREFIX_B.csv, PREFIX_C.csv, PREFIX_D.csv, and the
+    /// operating point in PREFIX_op.csv.
+    Csv,
+    /// A MATLAB/Octave script PREFIX.m defining A, B, C, D, x_op, u_op, y_op, t_op.
+    Matlab,
+    /// A Python module PREFIX.py defining the same names as nested lists.
+    Python,
+}
+
+#[derive(clap::Args)]
+pub struct LinearizeArgs {
+    #[command(flatten)]
+    pub op: OperatingPointArgs,
+    /// An input u: a source element (Se, Sf: an additive input on its effort or flow), a
+    /// signal block (an additive input on its output) or a parameter. Repeat for several.
+    #[arg(long = "input", value_name = "U", required = true)]
+    pub inputs: Vec<String>,
+    /// An output y (a name from the model's [outputs]). Repeat for several; default: all.
+    #[arg(long = "output", value_name = "Y")]
+    pub outputs: Vec<String>,
+    /// Write the matrices to files named from PREFIX instead of printing them (see --format).
+    #[arg(long, value_name = "PREFIX")]
+    pub out: Option<PathBuf>,
+    /// Format: text (default without --out), csv (default with --out), matlab, python.
+    /// Without --out the chosen format goes to standard output.
+    #[arg(long, value_enum)]
+    pub format: Option<Format>,
+}
+
+#[derive(clap::Args)]
+pub struct BodeArgs {
+    #[command(flatten)]
+    pub op: OperatingPointArgs,
+    /// The input u: a source element, a signal block or a parameter.
+    #[arg(long, value_name = "U")]
+    pub input: String,
+    /// The output y (a name from the model's [outputs]).
+    #[arg(long, value_name = "Y")]
+    pub output: String,
+    /// Lowest frequency (Hz).
+    #[arg(long, default_value_t = 1.0)]
+    pub f_min: f64,
+    /// Highest frequency (Hz).
+    #[arg(long, default_value_t = 1000.0)]
+    pub f_max: f64,
+    /// Number of frequencies, logarithmically spaced from --f-min to --f-max.
+    #[arg(long, default_value_t = 400)]
+    pub points: usize,
+    /// CSV to write: frequency_hz,magnitude_db,phase_deg.
+    #[arg(long, short, default_value = "result.csv")]
+    pub out: PathBuf,
+    /// Draw the Bode diagram to this PNG file and to an SVG beside it (same name, .svg).
+    #[arg(long, value_name = "FILE.png")]
+    pub plot: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+pub struct MetricsArgs {
+    /// CSV written by `powerbond simulate` or `powerbond run` (header `time,...`).
+    pub file: PathBuf,
+    /// The column to analyse.
+    #[arg(long, value_name = "COLUMN")]
+    pub signal: String,
+    /// A reference column: adds the steady-state error and the tracking error
+    /// (reference - signal: RMS, mean, largest).
+    #[arg(long, value_name = "COLUMN")]
+    pub reference: Option<String>,
+    /// Start of the window (s); default the first sample.
+    #[arg(long, value_name = "T")]
+    pub from: Option<f64>,
+    /// End of the window (s); default the last sample.
+    #[arg(long, value_name = "T")]
+    pub to: Option<f64>,
+    /// Time of the step (s); default the start of the window. Step-response times are
+    /// measured from it.
+    #[arg(long, value_name = "T")]
+    pub t_step: Option<f64>,
+}
+
+/// The exit code an analysis error deserves: 2 for a bad request, 3 for a failed analysis.
+fn analysis_failure(e: AnalysisError) -> Failure {
+    let code = match e {
+        AnalysisError::UnknownOutput { .. }
+        | AnalysisError::UnknownInput { .. }
+        | AnalysisError::Dimension { .. }
+        | AnalysisError::InvalidArgument(_)
+        | AnalysisError::Signal { .. } => 2,
+        _ => 3,
+    };
+    Failure {
+        code,
+        err: e.into(),
+    }
+}
+
+/// A model compiled with linearisation inputs, and the chosen operating point.
+struct Prepared {
+    model: Model,
+    sys: System,
+    t: f64,
+    x: Vec<f64>,
+    /// "the initial state", "a steady state", ...
+    what: String,
+    /// Extra lines about how the operating point was found.
+    notes: Vec<String>,
+}
+
+fn prepare(
+    op: &OperatingPointArgs,
+    inputs: &[String],
+    outputs: &[&str],
+) -> Result<Prepared, Failure> {
+    let model = load_with(&op.file, &op.set)?;
+    let sys = compile(
+        &model,
+        &CompileOptions {
+            energy: false,
+            inputs: inputs.to_vec(),
+        },
+    )
+    .map_err(|e| {
+        let mut msg = format!("{}: {e}", model_place(&model));
+        if matches!(e, powerbond::compile::CompileError::UnknownInput { .. }) {
+            msg.push_str(&format!("; parameters: {}", param_list(&model)));
+        }
+        bad_input(anyhow!(msg))
+    })?;
+    // Check the outputs before a possibly long search for the operating point.
+    let known = sys.output_names();
+    for o in outputs {
+        if !known.iter().any(|k| k == o) {
+            return Err(analysis_failure(AnalysisError::UnknownOutput {
+                name: o.to_string(),
+                known: known.join(", "),
+            }));
+        }
+    }
+    let t0 = model.sim.t_start;
+    let (t, x, what, notes) = match op.at {
+        At::Initial => (
+            t0,
+            sys.x0().to_vec(),
+            "the initial state".to_string(),
+            vec![],
+        ),
+        At::Steady => {
+            let ss = analysis::steady_state_with(
+                &sys,
+                sys.x0(),
+                t0,
+                &analysis::SteadyStateOptions::default(),
+            )
+            .map_err(analysis_failure)?;
+            let mut notes = vec![format!(
+                "steady state found by Newton from the initial state in {}, largest |dx/dt| {}",
+                plural(ss.iterations, "iteration"),
+                fmt_num(ss.residual)
+            )];
+            if !ss.undetermined.is_empty() {
+                notes.push(format!(
+                    "warning: the equations leave {} undetermined; they keep their initial values",
+                    ss.undetermined.join(", ")
+                ));
+            }
+            (t0, ss.x, "a steady state".to_string(), notes)
+        }
+        At::Time(t) => {
+            let opts = solver_options(&model)?;
+            if t < opts.t0 {
+                return Err(bad_input(anyhow!(
+                    "--at t={t}: the time must not precede the start time {} s",
+                    opts.t0
+                )));
+            }
+            let x = analysis::state_at(&sys, t, &opts).map_err(analysis_failure)?;
+            (
+                t,
+                x,
+                format!("the state of a simulation at t = {} s", fmt_num(t)),
+                vec![],
+            )
+        }
+    };
+    Ok(Prepared {
+        model,
+        sys,
+        t,
+        x,
+        what,
+        notes,
+    })
+}
+
+fn param_list(model: &Model) -> String {
+    const MAX: usize = 40;
+    let names: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
+    if names.is_empty() {
+        return "none".into();
+    }
+    if names.len() > MAX {
+        format!("{}, ... ({} in all)", names[..MAX].join(", "), names.len())
+    } else {
+        names.join(", ")
+    }
+}
+
+/// Solver options from the model's [simulation] section.
+fn solver_options(model: &Model) -> Result<SolverOptions, Failure> {
+    let sim = &model.sim;
+    let method: Method = sim
+        .solver
+        .parse()
+        .map_err(|e| bad_input(anyhow!("[simulation] solver: {e}")))?;
+    Ok(SolverOptions {
+        method,
+        rtol: sim.rtol,
+        atol: vec![sim.atol],
+        t0: sim.t_start,
+        t_end: sim.t_end,
+        dt_out: sim.dt_out,
+        ..SolverOptions::default()
+    })
+}
+
+/// `powerbond linearize`.
+pub fn linearize(a: LinearizeArgs) -> Result<(), Failure> {
+    let outputs: Vec<&str> = a.outputs.iter().map(String::as_str).collect();
+    let p = prepare(&a.op, &a.inputs, &outputs)?;
+    let lm = analysis::linearize(&p.sys, p.t, &p.x, &outputs).map_err(analysis_failure)?;
+    let format = a.format.unwrap_or(if a.out.is_some() {
+        Format::Csv
+    } else {
+        Format::Text
+    });
+    let mut o = std::io::stdout().lock();
+    match (&a.out, format) {
+        (None, Format::Text) => {
+            write!(o, "{}", header_text(&p, &lm))?;
+            write!(o, "{}", operating_point_text(&lm))?;
+            for m in [Matrix::A, Matrix::B, Matrix::C, Matrix::D] {
+                write!(o, "\n{}", matrix_text(&lm, m))?;
+            }
+            write!(o, "\n{}", poles_text(&lm)?)?;
+        }
+        (None, Format::Csv) => {
+            let blocks: Vec<String> = [Matrix::A, Matrix::B, Matrix::C, Matrix::D]
+                .iter()
+                .map(|m| lm.to_csv(*m))
+                .collect();
+            write!(o, "{}", blocks.join("\n"))?;
+        }
+        (None, Format::Matlab) => write!(o, "{}", lm.to_matlab())?,
+        (None, Format::Python) => write!(o, "{}", lm.to_python())?,
+        (Some(prefix), f) => {
+            let written = write_model_files(&lm, prefix, f)?;
+            write!(o, "{}", header_text(&p, &lm))?;
+            writeln!(o, "written: {}", written.join(", "))?;
+            write!(o, "{}", operating_point_text(&lm))?;
+            write!(o, "\n{}", poles_text(&lm)?)?;
+        }
+    }
+    Ok(())
+}
+
+fn with_suffix(prefix: &Path, suffix: &str) -> PathBuf {
+    let mut s = prefix.as_os_str().to_owned();
+    s.push(suffix);
+    PathBuf::from(s)
+}
+
+fn write_file(path: &Path, text: &str) -> Result<String, Failure> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+    Ok(path.display().to_string())
+}
+
+fn write_model_files(lm: &LinearModel, prefix: &Path, f: Format) -> Result<Vec<String>, Failure> {
+    let mut written = Vec::new();
+    match f {
+        Format::Text | Format::Csv => {
+            if f == Format::Text {
+                written.push(write_file(
+                    &with_suffix(prefix, ".txt"),
+                    &[Matrix::A, Matrix::B, Matrix::C, Matrix::D]
+                        .iter()
+                        .map(|m| matrix_text(lm, *m))
+                        .collect::<Vec<_>>()
+                        .join("\n"),
+                )?);
+            } else {
+                for m in [Matrix::A, Matrix::B, Matrix::C, Matrix::D] {
+                    let name = format!("_{}.csv", matrix_name(m));
+                    written.push(write_file(&with_suffix(prefix, &name), &lm.to_csv(m))?);
+                }
+                written.push(write_file(
+                    &with_suffix(prefix, "_op.csv"),
+                    &operating_point_csv(lm),
+                )?);
+            }
+        }
+        Format::Matlab => written.push(write_file(&with_suffix(prefix, ".m"), &lm.to_matlab())?),
+        Format::Python => written.push(write_file(&with_suffix(prefix, ".py"), &lm.to_python())?),
+    }
+    Ok(written)
+}
+
+fn matrix_name(m: Matrix) -> &'static str {
+    match m {
+        Matrix::A => "A",
+        Matrix::B => "B",
+        Matrix::C => "C",
+        Matrix::D => "D",
+    }
+}
+
+/// The operating point as CSV: `kind,name,value` with kinds t, x, dxdt, u, y.
+fn operating_point_csv(lm: &LinearModel) -> String {
+    let mut s = String::from("kind,name,value\n");
+    let _ = writeln!(s, "t,time,{}", lm.t_op);
+    for (n, v) in lm.state_names.iter().zip(&lm.x_op) {
+        let _ = writeln!(s, "x,{},{v}", csv_field(n));
+    }
+    for (n, v) in lm.state_names.iter().zip(&lm.dx_op) {
+        let _ = writeln!(s, "dxdt,{},{v}", csv_field(n));
+    }
+    for (n, v) in lm.input_names.iter().zip(&lm.u_op) {
+        let _ = writeln!(s, "u,{},{v}", csv_field(n));
+    }
+    for (n, v) in lm.output_names.iter().zip(&lm.y_op) {
+        let _ = writeln!(s, "y,{},{v}", csv_field(n));
+    }
+    s
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn plural(n: usize, one: &str) -> String {
+    if n == 1 {
+        format!("{n} {one}")
+    } else {
+        format!("{n} {one}s")
+    }
+}
+
+fn header_text(p: &Prepared, lm: &LinearModel) -> String {
+    let mut s = format!(
+        "linear model of {} about {} (t = {} s)\n",
+        p.model.name,
+        p.what,
+        fmt_num(p.t)
+    );
+    for n in &p.notes {
+        let _ = writeln!(s, "  {n}");
+    }
+    let _ = writeln!(
+        s,
+        "  d(dx)/dt = A dx + B du,  dy = C dx + D du: {}, {}, {}",
+        plural(lm.n_states(), "state"),
+        plural(lm.input_names.len(), "input"),
+        plural(lm.output_names.len(), "output")
+    );
+    s
+}
+
+/// An aligned table: a corner label, column names, and rows of (name, values).
+fn table(corner: &str, cols: &[String], rows: &[(String, Vec<String>)]) -> String {
+    let w0 = rows
+        .iter()
+        .map(|(n, _)| n.chars().count())
+        .chain([corner.chars().count()])
+        .max()
+        .unwrap_or(0);
+    let widths: Vec<usize> = (0..cols.len())
+        .map(|j| {
+            rows.iter()
+                .filter_map(|(_, v)| v.get(j).map(|x| x.chars().count()))
+                .chain([cols[j].chars().count()])
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let mut s = format!("  {corner:w0$}");
+    for (c, w) in cols.iter().zip(&widths) {
+        let _ = write!(s, "  {c:>w$}");
+    }
+    s.push('\n');
+    for (n, v) in rows {
+        let _ = write!(s, "  {n:w0$}");
+        for (x, w) in v.iter().zip(&widths) {
+            let _ = write!(s, "  {x:>w$}");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn operating_point_text(lm: &LinearModel) -> String {
+    let mut s = format!("\noperating point (t = {} s):\n", fmt_num(lm.t_op));
+    let rows: Vec<(String, Vec<String>)> = lm
+        .state_names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n.clone(), vec![fmt_num(lm.x_op[i]), fmt_num(lm.dx_op[i])]))
+        .collect();
+    s.push_str(&table("state", &["x".into(), "dx/dt".into()], &rows));
+    let rows: Vec<(String, Vec<String>)> = lm
+        .input_names
+        .iter()
+        .zip(&lm.u_op)
+        .map(|(n, v)| (n.clone(), vec![fmt_num(*v)]))
+        .collect();
+    if !rows.is_empty() {
+        s.push_str(&table("input", &["u".into()], &rows));
+    }
+    let rows: Vec<(String, Vec<String>)> = lm
+        .output_names
+        .iter()
+        .zip(&lm.y_op)
+        .map(|(n, v)| (n.clone(), vec![fmt_num(*v)]))
+        .collect();
+    if !rows.is_empty() {
+        s.push_str(&table("output", &["y".into()], &rows));
+    }
+    s
+}
+
+fn matrix_text(lm: &LinearModel, which: Matrix) -> String {
+    let (m, rows, cols) = lm.matrix(which);
+    let what = match which {
+        Matrix::A => "d(dx/dt)/dx",
+        Matrix::B => "d(dx/dt)/du",
+        Matrix::C => "dy/dx",
+        Matrix::D => "dy/du",
+    };
+    let mut s = format!(
+        "{} = {what} ({} x {}):\n",
+        matrix_name(which),
+        rows.len(),
+        cols.len()
+    );
+    if rows.is_empty() || cols.is_empty() {
+        s.push_str("  (empty)\n");
+        return s;
+    }
+    let body: Vec<(String, Vec<String>)> = rows
+        .iter()
+        .zip(m)
+        .map(|(r, v)| (r.clone(), v.iter().map(|x| fmt_num(*x)).collect()))
+        .collect();
+    s.push_str(&table("", cols, &body));
+    s
+}
+
+fn pole_text(p: analysis::Complex64, oscillatory: bool) -> String {
+    if oscillatory {
+        format!("{} ± {}j", fmt_num(p.re), fmt_num(p.im.abs()))
+    } else {
+        fmt_num(p.re)
+    }
+}
+
+fn mode_line(m: &Mode) -> String {
+    let p = pole_text(m.pole, m.oscillatory);
+    if m.natural_frequency_rad_s == 0.0 {
+        return format!("{p} rad/s: an integrator (pole at the origin)");
+    }
+    let tau = if m.time_constant_s.is_finite() {
+        format!("time constant {} s", fmt_num(m.time_constant_s))
+    } else {
+        "no decay (on the imaginary axis)".to_string()
+    };
+    let kind = if m.oscillatory { "pair" } else { "real" };
+    let unstable = if m.pole.re > 0.0 { ", UNSTABLE" } else { "" };
+    format!(
+        "{p} rad/s ({kind}): natural frequency {} rad/s ({} Hz), damping ratio {}, {tau}{unstable}",
+        fmt_num(m.natural_frequency_rad_s),
+        fmt_num(m.natural_frequency_hz),
+        fmt_num(m.damping_ratio)
+    )
+}
+
+fn poles_text(lm: &LinearModel) -> Result<String, Failure> {
+    let modes = analysis::modes(lm).map_err(analysis_failure)?;
+    let n = analysis::poles(lm).map_err(analysis_failure)?.len();
+    let mut s = format!("poles (eigenvalues of A, {}):\n", plural(n, "pole"));
+    if modes.is_empty() {
+        s.push_str("  none (no states)\n");
+    }
+    for m in &modes {
+        let _ = writeln!(s, "  {}", mode_line(m));
+    }
+    Ok(s)
+}
+
+/// `powerbond bode`.
+pub fn bode(a: BodeArgs) -> Result<(), Failure> {
+    if !(a.f_min.is_finite() && a.f_max.is_finite() && a.f_min > 0.0 && a.f_max > a.f_min) {
+        return Err(bad_input(anyhow!(
+            "--f-min {} and --f-max {}: need 0 < f-min < f-max (Hz)",
+            a.f_min,
+            a.f_max
+        )));
+    }
+    if a.points < 2 {
+        return Err(bad_input(anyhow!(
+            "--points {}: at least 2 are needed",
+            a.points
+        )));
+    }
+    let inputs = vec![a.input.clone()];
+    let p = prepare(&a.op, &inputs, &[a.output.as_str()])?;
+    let lm =
+        analysis::linearize(&p.sys, p.t, &p.x, &[a.output.as_str()]).map_err(analysis_failure)?;
+    let fr = analysis::bode(&lm, &a.input, &a.output, a.f_min, a.f_max, a.points)
+        .map_err(analysis_failure)?;
+    write_file(&a.out, &fr.to_csv())?;
+
+    let peak = fr.peak().map_err(analysis_failure)?;
+    let bw = fr.bandwidth_hz().map_err(analysis_failure)?;
+    let f90 = fr.phase_crossing_hz(-90.0).map_err(analysis_failure)?;
+    let mg = fr.margins().map_err(analysis_failure)?;
+    let range = format!("{} and {} Hz", fmt_num(a.f_min), fmt_num(a.f_max));
+
+    let mut s = format!(
+        "frequency response {} -> {} of {} about {} (t = {} s)\n",
+        a.input,
+        a.output,
+        p.model.name,
+        p.what,
+        fmt_num(p.t)
+    );
+    for n in &p.notes {
+        let _ = writeln!(s, "  {n}");
+    }
+    let _ = writeln!(
+        s,
+        "  {} points from {} Hz to {} Hz written to {}",
+        a.points,
+        fmt_num(a.f_min),
+        fmt_num(a.f_max),
+        a.out.display()
+    );
+    let g0 = fr.low_frequency_gain();
+    let g0_db = 20.0 * g0.log10();
+    match analysis::dc_gain(&lm, &a.input, &a.output).map_err(analysis_failure)? {
+        Some(g) => {
+            let _ = writeln!(
+                s,
+                "  static gain:        {} ({} dB)",
+                fmt_num(g),
+                fmt_num(g0_db)
+            );
+        }
+        None => {
+            let _ = writeln!(
+                s,
+                "  static gain:        infinite or undefined (A is singular); {} dB at {} Hz",
+                fmt_num(g0_db),
+                fmt_num(a.f_min)
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        "  peak magnitude:     {} dB at {} Hz (|H| = {}){}",
+        fmt_num(peak.magnitude_db),
+        fmt_num(peak.frequency_hz),
+        fmt_num(peak.magnitude),
+        if peak.at_edge {
+            "; at the edge of the grid, the true peak may lie outside"
+        } else {
+            ""
+        }
+    );
+    let _ = match bw {
+        Some(f) => writeln!(s, "  -3 dB bandwidth:    {} Hz", fmt_num(f)),
+        None => writeln!(
+            s,
+            "  -3 dB bandwidth:    none (|H| stays above the low-frequency gain - 3 dB between {range})"
+        ),
+    };
+    let _ = match f90 {
+        Some(f) => writeln!(s, "  phase -90 deg at:   {} Hz", fmt_num(f)),
+        None => writeln!(
+            s,
+            "  phase -90 deg at:   none (the phase does not cross -90 deg between {range})"
+        ),
+    };
+    let _ = match (mg.gain_margin_db, mg.phase_crossover_hz) {
+        (Some(g), Some(f)) => writeln!(
+            s,
+            "  gain margin:        {} dB at {} Hz (phase crossover, as a loop transfer function)",
+            fmt_num(g),
+            fmt_num(f)
+        ),
+        _ => writeln!(
+            s,
+            "  gain margin:        infinite on the grid (the phase does not cross -180 deg between {range})"
+        ),
+    };
+    let _ = match (mg.phase_margin_deg, mg.gain_crossover_hz) {
+        (Some(pm), Some(f)) => writeln!(
+            s,
+            "  phase margin:       {} deg at {} Hz (gain crossover, as a loop transfer function)",
+            fmt_num(pm),
+            fmt_num(f)
+        ),
+        _ => writeln!(
+            s,
+            "  phase margin:       infinite on the grid (|H| does not cross 0 dB between {range})"
+        ),
+    };
+    s.push_str(&poles_text(&lm)?);
+    match analysis::zeros(&lm, &a.input, &a.output) {
+        Ok(z) if z.is_empty() => s.push_str("zeros: none (finite)\n"),
+        Ok(z) => {
+            let v: Vec<String> = z
+                .iter()
+                .map(|z| {
+                    if z.im.abs() <= 1e-10 * z.norm() {
+                        fmt_num(z.re)
+                    } else {
+                        format!("{}{}j", fmt_num(z.re), Signed(z.im))
+                    }
+                })
+                .collect();
+            let _ = writeln!(s, "zeros (rad/s): {}", v.join(", "));
+        }
+        Err(e) => {
+            let _ = writeln!(s, "zeros: not computed ({e})");
+        }
+    }
+
+    if let Some(png) = &a.plot {
+        let png = if png.extension().is_some_and(|e| e == "png") {
+            png.clone()
+        } else {
+            png.with_extension("png")
+        };
+        let svg = png.with_extension("svg");
+        let mut markers: Vec<(f64, String)> = Vec::new();
+        if !peak.at_edge {
+            markers.push((
+                peak.frequency_hz,
+                format!("peak {} dB", fmt_short(peak.magnitude_db)),
+            ));
+        }
+        if let Some(f) = f90 {
+            markers.push((f, format!("-90° at {} Hz", fmt_short(f))));
+        }
+        let m: Vec<(f64, &str)> = markers.iter().map(|(f, l)| (*f, l.as_str())).collect();
+        let fig = plot::bode(
+            &format!("{}: {} -> {}", p.model.name, a.input, a.output),
+            &fr.frequency_hz,
+            &fr.magnitude_db,
+            &fr.phase_deg,
+            &m,
+        );
+        for path in [&png, &svg] {
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("creating {}", dir.display()))?;
+            }
+        }
+        plot::write_png(&fig, &png).with_context(|| format!("drawing {}", png.display()))?;
+        plot::write_svg(&fig, &svg).with_context(|| format!("drawing {}", svg.display()))?;
+        let _ = writeln!(s, "plot: {} and {}", png.display(), svg.display());
+    }
+    print!("{s}");
+    Ok(())
+}
+
+/// A number printed with an explicit sign, in the style of [`fmt_num`].
+struct Signed(f64);
+
+impl std::fmt::Display for Signed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = fmt_num(self.0);
+        if v.starts_with('-') {
+            write!(f, "{v}")
+        } else {
+            write!(f, "+{v}")
+        }
+    }
+}
+
+/// Seven significant digits, trailing zeros dropped; scientific notation outside
+/// [1e-3, 1e7).
+pub fn fmt_num(v: f64) -> String {
+    fmt_sig(v, 7)
+}
+
+fn fmt_short(v: f64) -> String {
+    fmt_sig(v, 4)
+}
+
+fn fmt_sig(v: f64, sig: i32) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if (1e-3..1e7).contains(&a) {
+        let decimals = (sig - 1 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.decimals$}");
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        };
+        if s == "-0" {
+            "0".into()
+        } else {
+            s
+        }
+    } else {
+        let s = format!("{:.*e}", (sig - 1) as usize, v);
+        match s.split_once('e') {
+            Some((m, e)) if m.contains('.') => {
+                format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+            }
+            _ => s,
+        }
+    }
+}
+
+// ---------------------------------------------------------------- metrics
+
+/// A CSV table of numbers with a `time` first column.
+struct Table {
+    names: Vec<String>,
+    /// One vector per column, `cols[0]` the time.
+    cols: Vec<Vec<f64>>,
+    /// The file line of each row (1-based).
+    lines: Vec<usize>,
+}
+
+fn split_csv_line(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            '"' => quoted = !quoted,
+            ',' if !quoted => out.push(std::mem::take(&mut cur).trim().to_string()),
+            c => cur.push(c),
+        }
+    }
+    out.push(cur.trim().to_string());
+    out
+}
+
+fn read_table(path: &Path) -> Result<Table, Failure> {
+    let bytes =
+        std::fs::read(path).map_err(|e| bad_input(anyhow!("reading {}: {e}", path.display())))?;
+    let text = std::str::from_utf8(&bytes)
+        .map_err(|e| bad_input(anyhow!("{}: not UTF-8 text ({e})", path.display())))?;
+    let place = path.display().to_string();
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
+        .filter(|(_, l)| !l.trim().is_empty());
+    let (hline, header) = lines
+        .next()
+        .ok_or_else(|| bad_input(anyhow!("{place}: the file is empty")))?;
+    let names = split_csv_line(header.trim_start_matches('\u{feff}'));
+    if names.first().map(String::as_str) != Some("time") {
+        return Err(bad_input(anyhow!(
+            "{place}: line {hline}: the header must start with a 'time' column (a CSV written by powerbond simulate or run), found '{}'",
+            names.first().cloned().unwrap_or_default()
+        )));
+    }
+    if let Some(k) = names.iter().position(|n| n.is_empty()) {
+        return Err(bad_input(anyhow!(
+            "{place}: line {hline}: column {} of the header has no name",
+            k + 1
+        )));
+    }
+    let mut cols = vec![Vec::new(); names.len()];
+    let mut line_nos = Vec::new();
+    for (no, line) in lines {
+        let fields = split_csv_line(line);
+        if fields.len() != names.len() {
+            return Err(bad_input(anyhow!(
+                "{place}: line {no}: {} fields, but the header has {} ({})",
+                fields.len(),
+                names.len(),
+                names.join(",")
+            )));
+        }
+        for (k, f) in fields.iter().enumerate() {
+            let v: f64 = f.parse().map_err(|_| {
+                bad_input(anyhow!(
+                    "{place}: line {no}: column '{}': '{f}' is not a number",
+                    names[k]
+                ))
+            })?;
+            cols[k].push(v);
+        }
+        line_nos.push(no);
+    }
+    if line_nos.is_empty() {
+        return Err(bad_input(anyhow!("{place}: no data rows after the header")));
+    }
+    Ok(Table {
+        names,
+        cols,
+        lines: line_nos,
+    })
+}
+
+impl Table {
+    /// A column by name, checked to be finite.
+    fn column(&self, name: &str, place: &str) -> Result<&[f64], Failure> {
+        let k = self.names.iter().position(|n| n == name).ok_or_else(|| {
+            bad_input(anyhow!(
+                "{place}: no column '{name}'; the columns are: {}",
+                self.names.join(", ")
+            ))
+        })?;
+        let c = &self.cols[k];
+        if let Some(i) = c.iter().position(|v| !v.is_finite()) {
+            return Err(bad_input(anyhow!(
+                "{place}: line {}: column '{name}' is not finite ({})",
+                self.lines[i],
+                c[i]
+            )));
+        }
+        Ok(c)
+    }
+}
+
+fn interp(t: &[f64], y: &[f64], tq: f64) -> f64 {
+    let k = t.partition_point(|&v| v <= tq);
+    if k == 0 {
+        return y[0];
+    }
+    if k >= t.len() {
+        return y[t.len() - 1];
+    }
+    let (t0, t1) = (t[k - 1], t[k]);
+    if t1 <= t0 {
+        return y[k];
+    }
+    y[k - 1] + (y[k] - y[k - 1]) * (tq - t0) / (t1 - t0)
+}
+
+/// The samples inside (from, to) with the signals interpolated at both ends.
+fn window(t: &[f64], sigs: &[&[f64]], from: f64, to: f64) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let mut tw = vec![from];
+    let mut sw: Vec<Vec<f64>> = sigs.iter().map(|y| vec![interp(t, y, from)]).collect();
+    for (k, &tk) in t.iter().enumerate() {
+        if tk > from && tk < to {
+            tw.push(tk);
+            for (w, y) in sw.iter_mut().zip(sigs) {
+                w.push(y[k]);
+            }
+        }
+    }
+    tw.push(to);
+    for (w, y) in sw.iter_mut().zip(sigs) {
+        w.push(interp(t, y, to));
+    }
+    (tw, sw)
+}
+
+fn opt_time(v: Option<f64>) -> String {
+    match v {
+        Some(v) => format!("{} s", fmt_num(v)),
+        None => "not reached".into(),
+    }
+}
+
+/// `powerbond metrics`.
+pub fn metrics(a: MetricsArgs) -> Result<(), Failure> {
+    let place = a.file.display().to_string();
+    let table = read_table(&a.file)?;
+    let t = table.column("time", &place)?;
+    if let Some(k) = t.windows(2).position(|w| w[1] < w[0]) {
+        return Err(bad_input(anyhow!(
+            "{place}: line {}: time {} is before the previous {}",
+            table.lines[k + 1],
+            t[k + 1],
+            t[k]
+        )));
+    }
+    let y = table.column(&a.signal, &place)?;
+    let r = match &a.reference {
+        Some(name) => Some(table.column(name, &place)?),
+        None => None,
+    };
+    let (t0, t1) = (t[0], t[t.len() - 1]);
+    if t1 <= t0 {
+        return Err(bad_input(anyhow!(
+            "{place}: the rows span no time (all at t = {t0} s); at least two instants are needed"
+        )));
+    }
+    for (flag, v) in [("--from", a.from), ("--to", a.to), ("--t-step", a.t_step)] {
+        if let Some(v) = v {
+            if !v.is_finite() {
+                return Err(bad_input(anyhow!("{flag} {v}: must be a finite time in s")));
+            }
+        }
+    }
+    let from = a.from.unwrap_or(t0);
+    let to = a.to.unwrap_or(t1);
+    if !(from >= t0 && to <= t1 && from < to) {
+        return Err(bad_input(anyhow!(
+            "the window [{}, {}] s must be non-empty and inside the file's time span [{}, {}] s",
+            fmt_num(from),
+            fmt_num(to),
+            fmt_num(t0),
+            fmt_num(t1)
+        )));
+    }
+    if let Some(ts) = a.t_step {
+        if !(ts >= from && ts < to) {
+            return Err(bad_input(anyhow!(
+                "--t-step {}: the step time must lie in the window [{}, {}) s",
+                fmt_num(ts),
+                fmt_num(from),
+                fmt_num(to)
+            )));
+        }
+    }
+    let mut sigs: Vec<&[f64]> = vec![y];
+    if let Some(r) = r {
+        sigs.push(r);
+    }
+    let (tw, sw) = window(t, &sigs, from, to);
+    let yw = &sw[0];
+    let rw = sw.get(1);
+
+    let ts = a.t_step.unwrap_or(from);
+    let mut s = format!(
+        "metrics of {} in {place} over [{}, {}] s, step at {} s ({} samples in the window)\n",
+        a.signal,
+        fmt_num(from),
+        fmt_num(to),
+        fmt_num(ts),
+        tw.len()
+    );
+    let opts = analysis::StepOptions {
+        t_step: Some(ts),
+        ..Default::default()
+    };
+    let step = analysis::step_metrics(&tw, yw, rw.map(|v| v.as_slice()), &opts);
+    match &step {
+        Ok(m) => {
+            let _ = writeln!(
+                s,
+                "  initial value:        {} (at the step)",
+                fmt_num(m.initial)
+            );
+            let _ = writeln!(
+                s,
+                "  final value:          {} (at the end of the window)",
+                fmt_num(m.final_value)
+            );
+            let _ = writeln!(s, "  step:                 {}", fmt_num(m.step));
+            let _ = writeln!(s, "  rise time (10-90 %):  {}", opt_time(m.rise_time));
+            let _ = writeln!(
+                s,
+                "  settling time (2 %):  {}",
+                match m.settling_time_2 {
+                    Some(v) => format!("{} s", fmt_num(v)),
+                    None => "not settled (the last sample is outside the band)".into(),
+                }
+            );
+            let _ = writeln!(
+                s,
+                "  settling time (5 %):  {}",
+                match m.settling_time_5 {
+                    Some(v) => format!("{} s", fmt_num(v)),
+                    None => "not settled (the last sample is outside the band)".into(),
+                }
+            );
+            let _ = writeln!(
+                s,
+                "  overshoot:            {} %",
+                fmt_num(m.overshoot_percent)
+            );
+            let _ = writeln!(
+                s,
+                "  peak:                 {} at {} s",
+                fmt_num(m.peak_value),
+                fmt_num(m.peak_time)
+            );
+            let _ = match (m.steady_state_error, &a.reference) {
+                (Some(e), Some(rname)) => writeln!(
+                    s,
+                    "  steady-state error:   {} (final {rname} minus the mean of {} over the last 5 % of the window)",
+                    fmt_num(e),
+                    a.signal
+                ),
+                _ => writeln!(s, "  steady-state error:   n/a (give --reference)"),
+            };
+            s.push_str("  (times from the step)\n");
+        }
+        Err(AnalysisError::ZeroStep {
+            initial,
+            final_value,
+        }) => {
+            let _ = writeln!(
+                s,
+                "  step metrics: undefined, the signal does not step (from {} to {})",
+                fmt_num(*initial),
+                fmt_num(*final_value)
+            );
+        }
+        Err(e) => return Err(analysis_failure(e.clone())),
+    }
+    if let (Some(rw), Some(rname)) = (rw, &a.reference) {
+        let te = analysis::tracking_error(&tw, yw, rw, from, to).map_err(analysis_failure)?;
+        let _ = writeln!(
+            s,
+            "tracking error {rname} - {} over [{}, {}] s:",
+            a.signal,
+            fmt_num(from),
+            fmt_num(to)
+        );
+        let _ = writeln!(s, "  RMS:                  {}", fmt_num(te.rms));
+        let _ = writeln!(s, "  mean:                 {}", fmt_num(te.mean));
+        let _ = writeln!(
+            s,
+            "  max |error|:          {} at t = {} s",
+            fmt_num(te.max_abs),
+            fmt_num(te.time_of_max)
+        );
+    } else if let Err(e) = step {
+        // Nothing could be computed.
+        return Err(Failure {
+            code: 3,
+            err: anyhow!("{place}: {e}; give --reference for the tracking error"),
+        });
+    }
+    print!("{s}");
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers() {
+        assert_eq!(fmt_num(0.0), "0");
+        assert_eq!(fmt_num(-240.0), "-240");
+        assert_eq!(fmt_num(238.853503184713), "238.8535");
+        assert_eq!(fmt_num(1e-5), "1e-5");
+        assert_eq!(fmt_num(-2.5e7), "-2.5e7");
+        assert_eq!(fmt_num(0.5), "0.5");
+        assert_eq!(fmt_num(-1e-300), "-1e-300");
+    }
+
+    #[test]
+    fn at() {
+        assert_eq!(parse_at("initial"), Ok(At::Initial));
+        assert_eq!(parse_at("steady"), Ok(At::Steady));
+        assert_eq!(parse_at("t=0.5"), Ok(At::Time(0.5)));
+        assert_eq!(parse_at("t=2 s"), Ok(At::Time(2.0)));
+        assert!(parse_at("t=x").is_err());
+        assert!(parse_at("soon").is_err());
+    }
+
+    #[test]
+    fn csv_split() {
+        assert_eq!(split_csv_line("a, b,\"c,d\""), vec!["a", "b", "c,d"]);
+    }
+}
