@@ -1,7 +1,8 @@
 //! The `powerbond` command-line tool: thin glue over the `powerbond` library.
 //!
 //! Exit codes: 0 success; 1 an I/O or internal problem; 2 bad input (model file,
-//! arguments, parameters); 3 the simulation failed (what was computed is still written).
+//! arguments, parameters); 3 the simulation or analysis failed (what was computed is still
+//! written); 4 an acceptance figure of an experiment failed.
 
 mod analysis_cmd;
 mod plot;
@@ -178,6 +179,16 @@ fn compile_model(model: &Model, energy: bool) -> Result<System, Failure> {
         },
     )
     .map_err(|e| bad_input(anyhow::anyhow!("{}: {e}", error_place(model, &e))))
+}
+
+/// The model's file (or name), for messages that have no finer place.
+fn model_place(model: &Model) -> String {
+    model
+        .elements
+        .first()
+        .map(|e| e.loc.file.clone())
+        .filter(|f| !f.is_empty())
+        .unwrap_or_else(|| model.name.clone())
 }
 
 /// The place of a compile error: the declaration of the first element it names.

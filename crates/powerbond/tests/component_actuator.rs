@@ -385,7 +385,7 @@ fn cylinder_leakage_conserves_the_oil_volume() {
     let idx = |n: &str| names.iter().position(|s| s == n).unwrap();
     let (ia, ib, ix) = (idx("cyl.CA.e"), idx("cyl.CB.e"), idx("cyl.Stop.q"));
     let beta_e = |p: f64| {
-        let s = (p + 1e5).max(1.0);
+        let s = (p + 1e5).max(1e-3); // the component default s_min = 1e-3 Pa
         BETA * s / (s + 1e5)
     };
     let g = PI * D_P * 64e-15 / (12.0 * MU * 0.01);
