@@ -206,12 +206,7 @@ fn error_place(model: &Model, e: &powerbond::compile::CompileError) -> String {
             }
         }
     }
-    model
-        .elements
-        .first()
-        .map(|e| e.loc.file.clone())
-        .filter(|f| !f.is_empty())
-        .unwrap_or_else(|| model.name.clone())
+    model_place(model)
 }
 
 fn run(cli: Cli) -> Result<(), Failure> {
