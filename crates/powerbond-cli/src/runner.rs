@@ -230,8 +230,14 @@ fn time_figure(res: &ExperimentResult) -> plot::Figure {
         .iter()
         .map(|cols| {
             let first = cols.first().map(String::as_str).unwrap_or("");
+            // A panel of one signal has no legend: name it in the axis label.
+            let label = if cols.len() == 1 && !label_of(first).starts_with(first) {
+                format!("{first}: {}", label_of(first))
+            } else {
+                label_of(first)
+            };
             (
-                label_of(first),
+                label,
                 cols.iter()
                     .filter_map(|c| sim.column(c).map(|v| (c.clone(), v)))
                     .collect(),
