@@ -176,7 +176,7 @@ fn write_outputs(res: &ExperimentResult, opts: &RunOptions) -> anyhow::Result<()
         sim.write_csv(&mut f)
             .with_context(|| format!("writing {}", csv.display()))?;
         if opts.plots && !sim.t.is_empty() {
-            let fig = time_figure(res);
+            let fig = time_figure(res, sim);
             draw(&fig, &opts.out, name)?;
         }
     }
@@ -211,9 +211,8 @@ fn draw(fig: &plot::Figure, dir: &Path, name: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn time_figure(res: &ExperimentResult) -> plot::Figure {
+fn time_figure(res: &ExperimentResult, sim: &powerbond::sim::SimResult) -> plot::Figure {
     let ex = &res.experiment;
-    let sim = res.sim.as_ref().expect("time figure of a time experiment");
     let title = format!("{}: {}", ex.name, ex.description);
     let col = |c: &Option<String>| c.as_ref().and_then(|c| sim.column(c));
     let mut fig = match (&ex.plot.position, col(&ex.plot.position)) {
