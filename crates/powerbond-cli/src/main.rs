@@ -62,6 +62,11 @@ enum Command {
         #[command(flatten)]
         run: RunArgs,
     },
+    /// List the library components, or show one with its ports, parameters and equations.
+    Components {
+        /// Component type name.
+        name: Option<String>,
+    },
     /// Run the six scenarios of the electro-hydraulic shaker (Arvani et al. 2011) from the
     /// copies built into the binary: valve-bode, valve-step, step, sine, relief, full-circuit.
     Shaker {
@@ -277,6 +282,13 @@ fn run(cli: Cli) -> Result<(), Failure> {
             let list = runner::shaker().map_err(bad_input)?;
             run_batch(list, run)?
         }
+        Command::Components { name } => {
+            let text = match name {
+                None => components_list(),
+                Some(n) => components_help(&n)?,
+            };
+            std::io::stdout().lock().write_all(text.as_bytes())?;
+        }
         Command::Linearize(a) => analysis_cmd::linearize(a)?,
         Command::Bode(a) => analysis_cmd::bode(a)?,
         Command::Metrics(a) => analysis_cmd::metrics(a)?,
@@ -333,6 +345,77 @@ fn run_batch(
         });
     }
     Ok(())
+}
+
+/// `powerbond components`: one line per component.
+fn components_list() -> String {
+    let reg = powerbond::components::registry();
+    let w = reg.iter().map(|c| c.type_name.len()).max().unwrap_or(8);
+    let mut s = String::new();
+    for c in reg {
+        s.push_str(&format!(
+            "{:w$}  {:10}  {}\n",
+            c.type_name, c.category, c.summary
+        ));
+    }
+    s.push_str("\n`powerbond components NAME` shows the ports, parameters and equations.\n");
+    s
+}
+
+/// `powerbond components NAME`: the full help of one component.
+fn components_help(name: &str) -> Result<String, Failure> {
+    let Some(c) = powerbond::components::find(name) else {
+        let known: Vec<&str> = powerbond::components::registry()
+            .iter()
+            .map(|c| c.type_name)
+            .collect();
+        return Err(bad_input(anyhow::anyhow!(
+            "unknown component '{name}' (known: {})",
+            known.join(", ")
+        )));
+    };
+    let mut s = format!(
+        "{} ({}): {}\n\n{}\n",
+        c.type_name, c.category, c.summary, c.doc
+    );
+    if !c.ports.is_empty() {
+        s.push_str("\nports:\n");
+        for p in c.ports {
+            s.push_str(&format!(
+                "  {:10} {:12} {}\n",
+                p.name,
+                p.domain.name(),
+                p.description
+            ));
+        }
+    }
+    if !c.params.is_empty() {
+        s.push_str("\nparameters (name, unit, default, description):\n");
+        let w = c.params.iter().map(|p| p.name.len()).max().unwrap_or(4);
+        for p in c.params {
+            s.push_str(&format!(
+                "  {:w$}  {:14} {:24} {}\n",
+                p.name,
+                p.unit,
+                p.default.unwrap_or("(required)"),
+                p.description
+            ));
+        }
+    }
+    for (title, list) in [("signal inputs", c.inputs), ("signal outputs", c.outputs)] {
+        if !list.is_empty() {
+            s.push_str(&format!("\n{title}:\n"));
+            for i in list {
+                s.push_str(&format!("  {:10} {:8} {}\n", i.name, i.unit, i.description));
+            }
+        }
+    }
+    if c.uses_fluid {
+        s.push_str(
+            "\nuses the fluid named by its field `fluid` (default: the instance `fluid`).\n",
+        );
+    }
+    Ok(s)
 }
 
 /// The causality report as text.
