@@ -1437,6 +1437,25 @@ fn build_block(
             )),
         }
     };
+    // An angular frequency given as omega (rad/s) or frequency (Hz).
+    let angular = |ctx: &mut Ctx| -> Result<E, ModelError> {
+        match (get("omega"), get("frequency")) {
+            (Some(v), None) => ctx.expr(&v, &[], None, &what("omega")),
+            (None, Some(v)) => {
+                let f = ctx.expr(&v, &[], None, &what("frequency"))?;
+                let tp = ctx.model.pool.c(2.0 * std::f64::consts::PI);
+                Ok(ctx.model.pool.mul(tp, f))
+            }
+            _ => Err(err(
+                ErrorKind::Missing,
+                &loc,
+                format!(
+                    "signal block '{}' ({}) needs one of omega (rad/s), frequency (Hz)",
+                    b.name, b.type_name
+                ),
+            )),
+        }
+    };
     let name = b.name.clone();
     let mut states: Vec<(String, E, E)> = Vec::new(); // (name, initial, deriv) with deriv in terms of state syms
                                                       // Helper to allocate state symbols.
@@ -1516,21 +1535,7 @@ fn build_block(
         "second_order" => {
             let u = need(ctx, "input")?;
             let k = opt(ctx, "k", 1.0)?;
-            let w = match (get("omega"), get("frequency")) {
-                (Some(v), None) => ctx.expr(&v, &[], None, &what("omega"))?,
-                (None, Some(v)) => {
-                    let f = ctx.expr(&v, &[], None, &what("frequency"))?;
-                    let tp = ctx.model.pool.c(2.0 * std::f64::consts::PI);
-                    ctx.model.pool.mul(tp, f)
-                }
-                _ => {
-                    return Err(err(
-                        ErrorKind::Missing,
-                        &loc,
-                        format!("signal block '{}' (second_order) needs one of omega (rad/s), frequency (Hz)", b.name),
-                    ))
-                }
-            };
+            let w = angular(ctx)?;
             ctx.check_positive(w, &loc, &what("omega"), false)?;
             let z = need(ctx, "zeta")?;
             ctx.check_positive(z, &loc, &what("zeta"), true)?;
@@ -1673,24 +1678,7 @@ fn build_block(
         }
         "sine" => {
             let a = opt(ctx, "amplitude", 1.0)?;
-            let w = match (get("omega"), get("frequency")) {
-                (Some(v), None) => ctx.expr(&v, &[], None, &what("omega"))?,
-                (None, Some(v)) => {
-                    let f = ctx.expr(&v, &[], None, &what("frequency"))?;
-                    let tp = ctx.model.pool.c(2.0 * std::f64::consts::PI);
-                    ctx.model.pool.mul(tp, f)
-                }
-                _ => {
-                    return Err(err(
-                        ErrorKind::Missing,
-                        &loc,
-                        format!(
-                            "signal block '{}' (sine) needs one of frequency (Hz), omega (rad/s)",
-                            b.name
-                        ),
-                    ))
-                }
-            };
+            let w = angular(ctx)?;
             let ph = opt(ctx, "phase", 0.0)?;
             let off = opt(ctx, "offset", 0.0)?;
             let pool = &mut ctx.model.pool;
