@@ -114,6 +114,8 @@ pub struct System {
     tapes: RefCell<Tapes>,
     /// Linearisation inputs: name and the variable to differentiate by.
     pub(crate) input_vars: Vec<(String, Var)>,
+    /// Stored energy at the initial state (J), for the balance residual column.
+    stored_energy0: f64,
 }
 
 impl std::fmt::Debug for System {
@@ -436,6 +438,7 @@ pub(crate) fn build(
             out_buf: vec![0.0; n_out_all],
         }),
         input_vars: Vec::new(),
+        stored_energy0: 0.0,
         pool,
     };
     sys.apply_params();
@@ -539,6 +542,9 @@ impl System {
         if let Some(l) = t.loops.as_mut() {
             l.set_params(&self.params);
         }
+        if self.energy.is_some() {
+            self.stored_energy0 = self.stored_energy_at(0.0, &self.x0);
+        }
     }
 
     /// Right-hand side dx/dt at (t, x).
@@ -612,8 +618,7 @@ impl System {
         out[..k].copy_from_slice(&buf[..k]);
         if let Some(ec) = &self.energy {
             // The residual column holds E_stored - E_in + E_diss; subtract E_stored(0).
-            let e0 = self.stored_energy_at(0.0, &self.x0);
-            out[ec.residual] -= e0;
+            out[ec.residual] -= self.stored_energy0;
         }
     }
 
