@@ -847,21 +847,25 @@ fn check_time(ex: &Experiment, sim: &SimResult, completed: bool) -> Vec<Check> {
             } else {
                 format!("{}({sig})", a.metric)
             };
-            let v = time_metric(a, sim, completed);
-            let (value, note) = match v {
-                Ok(v) => (v, String::new()),
-                Err(e) => (f64::NAN, e),
-            };
-            Check {
-                scenario: ex.name.clone(),
-                metric: label,
-                value,
-                bound: a.bound_text(),
-                pass: a.holds(value),
-                note,
-            }
+            make_check(ex, a, label, time_metric(a, sim, completed))
         })
         .collect()
+}
+
+/// A checked bound from a measured value, or from why it could not be measured.
+fn make_check(ex: &Experiment, a: &Acceptance, metric: String, v: Result<f64, String>) -> Check {
+    let (value, note) = match v {
+        Ok(v) => (v, String::new()),
+        Err(e) => (f64::NAN, e),
+    };
+    Check {
+        scenario: ex.name.clone(),
+        metric,
+        value,
+        bound: a.bound_text(),
+        pass: a.holds(value),
+        note,
+    }
 }
 
 fn window(t: &[f64], y: &[f64], a: &Acceptance) -> Vec<f64> {
@@ -967,18 +971,7 @@ fn check_freq(ex: &Experiment, fr: &FrequencyResponse) -> Vec<Check> {
                     .and_then(|o| o.ok_or("no -3 dB crossing in the range".into())),
                 other => Err(format!("unknown frequency metric '{other}' ({METRICS})")),
             };
-            let (value, note) = match v {
-                Ok(v) => (v, String::new()),
-                Err(e) => (f64::NAN, e),
-            };
-            Check {
-                scenario: ex.name.clone(),
-                metric: a.metric.clone(),
-                value,
-                bound: a.bound_text(),
-                pass: a.holds(value),
-                note,
-            }
+            make_check(ex, a, a.metric.clone(), v)
         })
         .collect()
 }
