@@ -5,6 +5,8 @@
 //! written); 4 an acceptance figure of an experiment failed.
 
 mod analysis_cmd;
+mod cli_docs;
+mod diagram;
 mod plot;
 mod runner;
 
@@ -66,6 +68,9 @@ enum Command {
     Components {
         /// Component type name.
         name: Option<String>,
+        /// Print the whole catalogue as Markdown (the text of docs/components.md).
+        #[arg(long, conflicts_with = "name")]
+        markdown: bool,
     },
     /// Run the six scenarios of the electro-hydraulic shaker (Arvani et al. 2011) from the
     /// copies built into the binary: valve-bode, valve-step, step, sine, relief, full-circuit.
@@ -84,6 +89,14 @@ enum Command {
     /// Step-response and tracking metrics of a column of a CSV written by simulate or run:
     /// rise time, 2 % and 5 % settling, overshoot, steady-state and tracking error.
     Metrics(analysis_cmd::MetricsArgs),
+    /// Draw the bond graph (flat, or one node per component) as SVG or Graphviz DOT, with
+    /// power half-arrows, causal strokes and the elements in derivative causality or in
+    /// algebraic loops highlighted.
+    Diagram(diagram::DiagramArgs),
+    /// Print a shell completion script (bash, zsh, fish, powershell, elvish).
+    Completions(cli_docs::CompletionsArgs),
+    /// Write the manual page (roff) of powerbond and of every subcommand.
+    Man(cli_docs::ManArgs),
 }
 
 #[derive(clap::Args)]
@@ -282,8 +295,9 @@ fn run(cli: Cli) -> Result<(), Failure> {
             let list = runner::shaker().map_err(bad_input)?;
             run_batch(list, run)?
         }
-        Command::Components { name } => {
+        Command::Components { name, markdown } => {
             let text = match name {
+                _ if markdown => powerbond::components::catalogue_markdown(),
                 None => components_list(),
                 Some(n) => components_help(&n)?,
             };
@@ -292,6 +306,9 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Linearize(a) => analysis_cmd::linearize(a)?,
         Command::Bode(a) => analysis_cmd::bode(a)?,
         Command::Metrics(a) => analysis_cmd::metrics(a)?,
+        Command::Diagram(a) => diagram::diagram(a)?,
+        Command::Completions(a) => cli_docs::completions(a)?,
+        Command::Man(a) => cli_docs::man(a)?,
     }
     Ok(())
 }

@@ -59,3 +59,44 @@ fn unknown_component_is_bad_input() {
         "{e}"
     );
 }
+
+/// docs/components.md is generated from the registry; it must match what the registry
+/// says now.
+#[test]
+fn docs_components_md_is_up_to_date() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/components.md");
+    let committed = std::fs::read_to_string(&path).unwrap_or_default();
+    let o = run(&["components", "--markdown"]);
+    assert!(o.status.success());
+    let generated = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(generated, powerbond::components::catalogue_markdown());
+    assert!(
+        committed == generated,
+        "docs/components.md is out of date with the component registry; regenerate it with\n  \
+         cargo run --release -p powerbond-cli -- components --markdown > docs/components.md"
+    );
+}
+
+#[test]
+fn markdown_catalogue_documents_every_component_and_parameter() {
+    let md = powerbond::components::catalogue_markdown();
+    for c in powerbond::components::registry() {
+        assert!(
+            md.contains(&format!("\n## {}\n", c.type_name)),
+            "{}",
+            c.type_name
+        );
+        assert!(md.contains(&format!("| [`{0}`](#{0}) |", c.type_name)));
+        for p in c.params {
+            let row = format!(
+                "| `{}` | {} |",
+                p.name,
+                if p.unit.is_empty() { "1" } else { p.unit }
+            );
+            assert!(md.contains(&row), "{}: {row}", c.type_name);
+        }
+        for p in c.ports {
+            assert!(md.contains(&format!("| `{}` | {} |", p.name, p.domain.name())));
+        }
+    }
+}

@@ -80,6 +80,52 @@ impl SimResult {
 }
 
 /// Simulate `sys` from its initial state with `opts`.
+///
+/// The outputs are sampled every `opts.dt_out` from `opts.t0` to `opts.t_end`; a solver
+/// failure does not panic but stops the run, keeps the rows computed so far and says
+/// why in [`SimResult::error`].
+///
+/// A mass of 1 kg on a spring of 4 N/m, released from 0.1 m, oscillates as
+/// `x(t) = 0.1 cos(2 t)` m and keeps its energy `k x0^2 / 2 = 20 mJ`:
+///
+/// ```
+/// let model = powerbond::model::load_str(
+///     "oscillator.toml",
+///     r#"
+///     [model]
+///     name = "oscillator"
+///     [parameters]
+///     m = "1 kg"
+///     k = "4 N/m"
+///     [elements]
+///     J = { type = "1" }
+///     M = { type = "I", I = "m", domain = "translation" }
+///     K = { type = "C", C = "1/k", q0 = "0.1 m" }
+///     [bonds]
+///     b1 = "J -> M"
+///     b2 = "J -> K"
+///     [outputs]
+///     x = "K.q"
+///     E = "M.p^2 / (2 * m) + k * K.q^2 / 2"
+///     "#,
+/// )?;
+/// let sys = powerbond::compile::compile(&model, &Default::default())?;
+/// let opts = powerbond::solve::SolverOptions {
+///     t_end: 10.0,
+///     dt_out: 0.25,
+///     rtol: 1e-10,
+///     atol: vec![1e-12],
+///     ..Default::default()
+/// };
+/// let r = powerbond::sim::simulate(&sys, &opts);
+/// assert!(r.error.is_none());
+/// assert_eq!(r.t.len(), 41); // 0, 0.25, ..., 10 s
+/// for ((t, x), e) in r.t.iter().zip(r.column("x").unwrap()).zip(r.column("E").unwrap()) {
+///     assert!((x - 0.1 * (2.0 * t).cos()).abs() < 1e-6, "x({t}) = {x}");
+///     assert!((e - 0.02).abs() < 1e-8, "E({t}) = {e}");
+/// }
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn simulate(sys: &System, opts: &SolverOptions) -> SimResult {
     simulate_from(sys, sys.x0(), opts)
 }

@@ -12,6 +12,46 @@
 //!
 //! Units: time in seconds, frequency in Hz (arguments and grids) or rad/s (where named
 //! `_rad_s`), magnitudes in dB (`20 log10 |H|`) or absolute, phases in degrees.
+//!
+//! # Example: the poles of a mass-spring-damper
+//!
+//! `m x'' + b x' + k x = 0` with m = 2 kg, b = 4 N s/m, k = 200 N/m has the poles
+//! `-b/(2m) ± j sqrt(k/m - (b/(2m))^2) = -1 ± j sqrt(99)` rad/s:
+//!
+//! ```
+//! use powerbond::analysis::{linearize, poles};
+//!
+//! let model = powerbond::model::load_str(
+//!     "msd.toml",
+//!     r#"
+//!     [model]
+//!     name = "msd"
+//!     [parameters]
+//!     m = "2 kg"
+//!     b = "4 N*s/m"
+//!     k = "200 N/m"
+//!     [elements]
+//!     J = { type = "1" }
+//!     M = { type = "I", I = "m", domain = "translation" }
+//!     K = { type = "C", C = "1/k" }
+//!     D = { type = "R", R = "b" }
+//!     [bonds]
+//!     b1 = "J -> M"
+//!     b2 = "J -> K"
+//!     b3 = "J -> D"
+//!     "#,
+//! )?;
+//! let sys = powerbond::compile::compile(&model, &Default::default())?;
+//! // Linear already, so any operating point gives the same A; take the initial state.
+//! let lm = linearize(&sys, 0.0, sys.x0(), &[])?;
+//! let p = poles(&lm)?;
+//! assert_eq!(p.len(), 2);
+//! for s in &p {
+//!     assert!((s.re + 1.0).abs() < 1e-9, "{s:?}");
+//!     assert!((s.im.abs() - 99f64.sqrt()).abs() < 1e-9, "{s:?}");
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod freq;
 pub mod linearize;

@@ -530,3 +530,94 @@ pub fn expand_all(spec: &mut ModelSpec) -> Result<(), ModelError> {
     }
     Ok(())
 }
+
+/// The component catalogue as Markdown: an index table, then per component its summary,
+/// documentation with the equations, ports, parameters (unit, default, description) and
+/// signal inputs and outputs. This is the text of docs/components.md, written by
+/// `powerbond components --markdown`; a test compares the two.
+pub fn catalogue_markdown() -> String {
+    let cell = |t: &str| t.replace('|', "\\|").replace('\n', " ");
+    let reg = registry();
+    let mut s = String::new();
+    s.push_str("# Component catalogue\n\n");
+    s.push_str(
+        "<!-- Generated from the component registry (crates/powerbond/src/components) by\n     \
+         `powerbond components --markdown > docs/components.md`; do not edit by hand. -->\n\n",
+    );
+    s.push_str(
+        "Components are declared in a model's `[components]` table, one instance per line:\n\
+         `valve = { type = \"servovalve\", u = \"u_cmd\", Q_N = \"38 L/min\" }`. A parameter \
+         left out takes its default; the parameter `Q_N` of the instance `valve` is the model \
+         parameter `valve.Q_N` (so `--set valve.Q_N=40 L/min` works). Bonds attach to a \
+         port as `instance.PORT` (`\"valve.A -> cyl.A\"`), signal outputs are read as \
+         `instance.NAME` (`cyl.x`). See docs/model-format.md for the file format and \
+         `powerbond components NAME` for the same text in a terminal.\n\n",
+    );
+    s.push_str("| Component | Category | Summary |\n|---|---|---|\n");
+    for c in &reg {
+        s.push_str(&format!(
+            "| [`{0}`](#{0}) | {1} | {2} |\n",
+            c.type_name,
+            c.category,
+            cell(c.summary)
+        ));
+    }
+    for c in &reg {
+        s.push_str(&format!(
+            "\n## {}\n\n*{}* — {}\n\n{}\n",
+            c.type_name,
+            c.category,
+            c.summary,
+            c.doc.trim_end()
+        ));
+        if !c.ports.is_empty() {
+            s.push_str("\n**Ports**\n\n| Port | Domain | Description |\n|---|---|---|\n");
+            for p in c.ports {
+                s.push_str(&format!(
+                    "| `{}` | {} | {} |\n",
+                    p.name,
+                    p.domain.name(),
+                    cell(p.description)
+                ));
+            }
+        }
+        if !c.params.is_empty() {
+            s.push_str(
+                "\n**Parameters**\n\n| Name | Unit | Default | Description |\n|---|---|---|---|\n",
+            );
+            for p in c.params {
+                s.push_str(&format!(
+                    "| `{}` | {} | {} | {} |\n",
+                    p.name,
+                    if p.unit.is_empty() { "1" } else { p.unit },
+                    match p.default {
+                        Some(d) => format!("`{}`", cell(d)),
+                        None => "(required)".to_string(),
+                    },
+                    cell(p.description)
+                ));
+            }
+        }
+        for (title, list) in [("Signal inputs", c.inputs), ("Signal outputs", c.outputs)] {
+            if !list.is_empty() {
+                s.push_str(&format!(
+                    "\n**{title}**\n\n| Name | Unit | Description |\n|---|---|---|\n"
+                ));
+                for i in list {
+                    s.push_str(&format!(
+                        "| `{}` | {} | {} |\n",
+                        i.name,
+                        if i.unit.is_empty() { "1" } else { i.unit },
+                        cell(i.description)
+                    ));
+                }
+            }
+        }
+        if c.uses_fluid {
+            s.push_str(
+                "\nUses the fluid named by its field `fluid` (default: the instance `fluid`).\n",
+            );
+        }
+    }
+    s
+}
