@@ -8,7 +8,7 @@
 //! and needs no recursion.
 //!
 //! From one representation the project gets readable state equations
-//! ([`print`](self::print)), exact symbolic Jacobians ([`Pool::diff`]), sparsity patterns
+//! ([printers](mod@print)), exact symbolic Jacobians ([`Pool::diff`]), sparsity patterns
 //! ([`Pool::state_deps`]) and a flat, allocation-free evaluator ([`tape::Tape`]).
 
 pub mod parse;
