@@ -145,7 +145,7 @@ fn dot_strokes_follow_the_textbook_causality_of_the_dc_motor() {
                 .lines()
                 .find(|l| l.contains(&format!("label=\"{lab}\"")) && !l.contains("->"))
                 .unwrap_or_else(|| panic!("node {lab}"));
-            line.trim().split_whitespace().next().unwrap().to_string()
+            line.split_whitespace().next().unwrap().to_string()
         };
         let (a, b) = (id(from), id(to));
         dot.lines()
