@@ -6,7 +6,9 @@
 
 mod analysis_cmd;
 mod plot;
+mod progress;
 mod runner;
+mod sweep;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -84,6 +86,13 @@ enum Command {
     /// Step-response and tracking metrics of a column of a CSV written by simulate or run:
     /// rise time, 2 % and 5 % settling, overshoot, steady-state and tracking error.
     Metrics(analysis_cmd::MetricsArgs),
+    /// Run one experiment over a grid or a Monte Carlo sample of model parameters, in
+    /// parallel: one row per run in sweep.csv (the varied values, the acceptance metrics
+    /// with PASS/FAIL, the status) and plots of each metric against a parameter.
+    Sweep(sweep::SweepArgs),
+    /// Join the tables of a sharded sweep (`sweep --shard I/N`) into one, sorted by run,
+    /// checking they come from the same sweep and that no run is missing.
+    Merge(sweep::MergeArgs),
 }
 
 #[derive(clap::Args)]
@@ -136,6 +145,9 @@ struct SimArgs {
     /// Print solver statistics to standard error.
     #[arg(long)]
     stats: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// An error with the exit code it deserves.
@@ -292,6 +304,8 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Linearize(a) => analysis_cmd::linearize(a)?,
         Command::Bode(a) => analysis_cmd::bode(a)?,
         Command::Metrics(a) => analysis_cmd::metrics(a)?,
+        Command::Sweep(a) => sweep::sweep(a)?,
+        Command::Merge(a) => sweep::merge(a)?,
     }
     Ok(())
 }
@@ -564,7 +578,7 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         ..SolverOptions::default()
     };
     check_options(&opts)?;
-    let result = powerbond::sim::simulate(&sys, &opts);
+    let result = progress::simulate(&sys, &opts, &model.name, a.quiet);
     // Write what was computed, even after a failure.
     match &a.out {
         Some(p) => {

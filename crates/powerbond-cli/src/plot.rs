@@ -1629,6 +1629,57 @@ pub fn multi(title: &str, t: &[f64], panels: Vec<PanelSpec>) -> Figure {
     }
 }
 
+/// One group of points for [`sweep`]: `(legend label, x values, y values)`.
+pub type SweepGroup = (String, Vec<f64>, Vec<f64>);
+
+/// A metric of a parameter sweep against one varied parameter: one panel with
+/// `y_label` over `x_label` (each `"name (unit)"`, the unit rescaled with
+/// [`auto_scale`]). Each group (e.g. one value of another varied parameter) is a line
+/// through its points sorted by x, or, with `scatter` (Monte Carlo samples), unconnected
+/// dots. Points with a non-finite coordinate (a failed run) are left out.
+pub fn sweep(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    groups: Vec<SweepGroup>,
+    scatter: bool,
+) -> Figure {
+    let (xn, xu) = split_unit(x_label);
+    let (yn, yu) = split_unit(y_label);
+    let all_x: Vec<f64> = groups.iter().flat_map(|g| g.1.iter().copied()).collect();
+    let all_y: Vec<f64> = groups.iter().flat_map(|g| g.2.iter().copied()).collect();
+    let (xf, xu) = auto_scale(xu, &all_x);
+    let (yf, yu) = auto_scale(yu, &all_y);
+    let mut panel = Panel::new(join_unit(xn, &xu), join_unit(yn, &yu));
+    for (i, (label, x, y)) in groups.into_iter().enumerate() {
+        let mut pts: Vec<(f64, f64)> = x
+            .iter()
+            .zip(&y)
+            .filter(|(a, b)| a.is_finite() && b.is_finite())
+            .map(|(a, b)| (a * xf, b * yf))
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (xs, ys): (Vec<f64>, Vec<f64>) = if scatter {
+            // A NaN between two points breaks the line: each point is drawn as a dot.
+            pts.iter()
+                .flat_map(|&(a, b)| [(a, b), (f64::NAN, f64::NAN)])
+                .unzip()
+        } else {
+            pts.into_iter().unzip()
+        };
+        let style = if scatter {
+            LineStyle::solid(i)
+        } else {
+            LineStyle::nth(i)
+        };
+        panel.series.push(Series::new(label, xs, ys, style));
+    }
+    Figure {
+        panels: vec![panel],
+        ..Figure::new(title)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -139,7 +139,7 @@ pub fn run_all(
         if !opts.quiet {
             eprintln!("running {} ({})", ex.name, ex.description);
         }
-        let res = match experiment::run(&ex, source.as_ref(), &set) {
+        let res = match crate::progress::run_experiment(&ex, source.as_ref(), &set, opts.quiet) {
             Ok(r) => r,
             Err(e) => {
                 out.input_errors.push((ex.name.clone(), e.to_string()));

@@ -86,7 +86,95 @@ pub fn simulate(sys: &System, opts: &SolverOptions) -> SimResult {
 
 /// Simulate `sys` from the state `x0`.
 pub fn simulate_from(sys: &System, x0: &[f64], opts: &SolverOptions) -> SimResult {
-    let sol = solve(sys, x0, opts);
+    finish(sys, solve(sys, x0, opts))
+}
+
+/// How far a running simulation has come, for a progress display.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// Start time (s).
+    pub t0: f64,
+    /// The latest time the solver has evaluated the model at (s).
+    pub t: f64,
+    /// End time (s).
+    pub t_end: f64,
+}
+
+/// How many right-hand-side evaluations pass between two calls of a progress hook.
+const PROGRESS_EVERY: u32 = 64;
+
+/// The system as the solver sees it, reporting the time it reaches to a hook.
+struct Watched<'a> {
+    sys: &'a System,
+    hook: &'a dyn Fn(Progress),
+    t0: f64,
+    t_end: f64,
+    calls: std::cell::Cell<u32>,
+    reached: std::cell::Cell<f64>,
+}
+
+impl OdeSystem for Watched<'_> {
+    fn n_states(&self) -> usize {
+        System::n_states(self.sys)
+    }
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        System::rhs(self.sys, t, x, dx);
+        let n = self.calls.get().wrapping_add(1);
+        self.calls.set(n);
+        if n % PROGRESS_EVERY == 0 && t > self.reached.get() {
+            self.reached.set(t);
+            (self.hook)(Progress {
+                t0: self.t0,
+                t,
+                t_end: self.t_end,
+            });
+        }
+    }
+    fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
+        System::jacobian_pattern(self.sys).to_vec()
+    }
+    fn jacobian(&self, t: f64, x: &[f64], values: &mut [f64]) {
+        System::jacobian(self.sys, t, x, values)
+    }
+    fn n_roots(&self) -> usize {
+        System::n_roots(self.sys)
+    }
+    fn roots(&self, t: f64, x: &[f64], g: &mut [f64]) {
+        System::roots(self.sys, t, x, g)
+    }
+    fn time_events(&self, t0: f64, t_end: f64) -> Vec<f64> {
+        System::time_events(self.sys, t0, t_end)
+    }
+}
+
+/// Like [`simulate_from`], calling `hook` with the time reached every few dozen
+/// right-hand-side evaluations (cheap: one counter per evaluation) and once at the end.
+/// The hook runs on the solver's thread; it should return quickly.
+pub fn simulate_with_progress(
+    sys: &System,
+    x0: &[f64],
+    opts: &SolverOptions,
+    hook: &dyn Fn(Progress),
+) -> SimResult {
+    let watched = Watched {
+        sys,
+        hook,
+        t0: opts.t0,
+        t_end: opts.t_end,
+        calls: std::cell::Cell::new(0),
+        reached: std::cell::Cell::new(f64::NEG_INFINITY),
+    };
+    let res = finish(sys, solve(&watched, x0, opts));
+    hook(Progress {
+        t0: opts.t0,
+        t: res.t.last().copied().unwrap_or(opts.t0),
+        t_end: opts.t_end,
+    });
+    res
+}
+
+/// Outputs and the error of a finished solve.
+fn finish(sys: &System, sol: crate::solve::Solution) -> SimResult {
     let mut rows = Vec::with_capacity(sol.t.len());
     let mut out = vec![0.0; sys.output_names().len()];
     for (t, x) in sol.t.iter().zip(&sol.x) {

@@ -713,6 +713,17 @@ pub fn run(
     source: &dyn ModelSource,
     extra_set: &[(String, String)],
 ) -> Result<ExperimentResult, ModelError> {
+    run_with_progress(ex, source, extra_set, None)
+}
+
+/// [`run`], reporting the simulated time of a time experiment to `progress` (see
+/// [`crate::sim::simulate_with_progress`]).
+pub fn run_with_progress(
+    ex: &Experiment,
+    source: &dyn ModelSource,
+    extra_set: &[(String, String)],
+    progress: Option<&dyn Fn(crate::sim::Progress)>,
+) -> Result<ExperimentResult, ModelError> {
     let start = std::time::Instant::now();
     let (text, name) = source.model_text(&ex.model)?;
     let mut spec = crate::model::read_model_str(&name, &text)?;
@@ -777,7 +788,10 @@ pub fn run(
     };
     match &ex.kind {
         Kind::Time => {
-            let mut sim = simulate(&sys, &opts);
+            let mut sim = match progress {
+                Some(hook) => crate::sim::simulate_with_progress(&sys, sys.x0(), &opts, hook),
+                None => simulate(&sys, &opts),
+            };
             if let Some(e) = &sim.error {
                 result.error = Some(e.to_string());
             }
