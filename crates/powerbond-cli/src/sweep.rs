@@ -457,7 +457,12 @@ fn si_unit(dim: Option<powerbond::units::Dimension>) -> String {
         Some(d) => {
             let s = d.describe();
             match (s.rfind('('), s.ends_with(')')) {
-                (Some(i), true) => s[i + 1..s.len() - 1].to_string(),
+                // "damping (kg/s = N s/m)": the first form.
+                (Some(i), true) => s[i + 1..s.len() - 1]
+                    .split(" = ")
+                    .next()
+                    .unwrap_or_default()
+                    .to_string(),
                 _ => s,
             }
         }

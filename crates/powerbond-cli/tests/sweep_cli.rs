@@ -346,6 +346,7 @@ fn monte_carlo_is_reproducible_for_a_seed() {
     let a = go("7", "1", &dir.join("a"));
     let b = go("7", "2", &dir.join("b"));
     let c = go("8", "2", &dir.join("c"));
+    assert_ne!(a, c, "another seed gives other draws");
     assert_eq!(a, b, "the same seed gives the same table whatever --jobs");
     let (ta, tc) = (
         Table::read(&dir.join("a/sweep.csv")),
