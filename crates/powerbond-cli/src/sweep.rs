@@ -411,7 +411,7 @@ fn metric_columns(ex: &Experiment) -> Vec<String> {
         let mut name = base.clone();
         let mut k = 2;
         while out.contains(&name) {
-            name = format!("{base}#{k}");
+            name = format!("{base}_{k}");
             k += 1;
         }
         out.push(name);
@@ -419,10 +419,11 @@ fn metric_columns(ex: &Experiment) -> Vec<String> {
     out
 }
 
-/// A CSV field: quoted when it holds a comma, a quote or a space; newlines become spaces.
+/// A CSV field: quoted when it holds a comma, a quote, a space or a `#` (so that readers
+/// skipping `#` comments keep it); newlines become spaces.
 fn field(s: &str) -> String {
     let s = s.replace(['\n', '\r'], " ");
-    if s.contains([',', '"', ' ']) {
+    if s.contains([',', '"', ' ', '#']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {
         s
@@ -473,10 +474,7 @@ fn si_unit(dim: Option<powerbond::units::Dimension>) -> String {
 /// The unit of a metric column, when the metric says it ("" when unknown).
 fn metric_unit(col: &str) -> &'static str {
     let (m, sig) = match col.split_once('(') {
-        Some((m, s)) => (
-            m,
-            s.trim_end_matches(|c| c == ')' || c == '#' || char::is_numeric(c)),
-        ),
+        Some((m, s)) => (m, s.split(')').next().unwrap_or_default()),
         None => (col, ""),
     };
     match m {
