@@ -8,7 +8,9 @@ mod analysis_cmd;
 mod cli_docs;
 mod diagram;
 mod plot;
+mod progress;
 mod runner;
+mod sweep;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -97,6 +99,13 @@ enum Command {
     Completions(cli_docs::CompletionsArgs),
     /// Write the manual page (roff) of powerbond and of every subcommand.
     Man(cli_docs::ManArgs),
+    /// Run one experiment over a grid or a Monte Carlo sample of model parameters, in
+    /// parallel: one row per run in sweep.csv (the varied values, the acceptance metrics
+    /// with PASS/FAIL, the status) and plots of each metric against a parameter.
+    Sweep(sweep::SweepArgs),
+    /// Join the tables of a sharded sweep (`sweep --shard I/N`) into one, sorted by run,
+    /// checking they come from the same sweep and that no run is missing.
+    Merge(sweep::MergeArgs),
 }
 
 #[derive(clap::Args)]
@@ -149,6 +158,9 @@ struct SimArgs {
     /// Print solver statistics to standard error.
     #[arg(long)]
     stats: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// An error with the exit code it deserves.
@@ -309,6 +321,8 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Diagram(a) => diagram::diagram(a)?,
         Command::Completions(a) => cli_docs::completions(a)?,
         Command::Man(a) => cli_docs::man(a)?,
+        Command::Sweep(a) => sweep::sweep(a)?,
+        Command::Merge(a) => sweep::merge(a)?,
     }
     Ok(())
 }
@@ -581,7 +595,7 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         ..SolverOptions::default()
     };
     check_options(&opts)?;
-    let result = powerbond::sim::simulate(&sys, &opts);
+    let result = progress::simulate(&sys, &opts, &model.name, a.quiet);
     // Write what was computed, even after a failure.
     match &a.out {
         Some(p) => {
