@@ -133,6 +133,9 @@ struct SimArgs {
     /// Stop with an error when the run takes longer than this wall-clock time (s).
     #[arg(long)]
     wall_clock_limit: Option<f64>,
+    /// Stop with an error after this many accepted solver steps (default 1000000).
+    #[arg(long)]
+    max_steps: Option<usize>,
     /// Print solver statistics to standard error.
     #[arg(long)]
     stats: bool,
@@ -561,6 +564,15 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
             }
             None => None,
         },
+        max_steps: match a.max_steps {
+            Some(0) => {
+                return Err(bad_input(anyhow::anyhow!(
+                    "--max-steps 0: must be at least 1"
+                )))
+            }
+            Some(n) => n,
+            None => SolverOptions::default().max_steps,
+        },
         ..SolverOptions::default()
     };
     check_options(&opts)?;
@@ -584,12 +596,23 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
             s.steps, s.rejected_steps, s.rhs_evals, s.jac_evals, s.lu_factorizations, s.events
         );
     }
+    for w in &solution.warnings {
+        eprintln!("warning: {w}");
+    }
     if let Some(e) = solution.error {
         let kept = solution.t.last().copied().unwrap_or(opts.t0);
+        let state = match &e {
+            powerbond::solve::SolveError::NonFinite { index, .. } => sys
+                .state_names()
+                .get(*index)
+                .map(|n| format!(" (state {index} is {n})"))
+                .unwrap_or_default(),
+            _ => String::new(),
+        };
         return Err(Failure {
             code: 3,
             err: anyhow::anyhow!(
-                "simulation of {} failed: {e}; the output up to t = {kept} s was written",
+                "simulation of {} failed: {e}{state}; the output up to t = {kept} s was written",
                 a.file.display()
             ),
         });

@@ -73,6 +73,8 @@ pub struct Outcome {
     pub failures: Vec<(String, String)>,
     /// Scenarios that could not start: bad model or experiment (name, message).
     pub input_errors: Vec<(String, String)>,
+    /// Guard rails that held (scenario, warning); not failures.
+    pub warnings: Vec<(String, powerbond::monitor::Warning)>,
 }
 
 fn unit_of(col: &str) -> &'static str {
@@ -111,6 +113,7 @@ pub fn run_all(
         checks: Vec::new(),
         failures: Vec::new(),
         input_errors: Vec::new(),
+        warnings: Vec::new(),
     };
     // An override applies to the scenarios whose model has that parameter; one that no
     // scenario has is a mistake.
@@ -155,13 +158,22 @@ pub fn run_all(
         if !opts.quiet {
             eprintln!("  done in {:.2} s", res.seconds);
         }
+        if let Some(sim) = &res.sim {
+            for w in &sim.warnings {
+                out.warnings.push((ex.name.clone(), w.clone()));
+            }
+        }
         out.checks.extend(res.checks);
     }
     let summary = summary_csv(&out.checks);
     std::fs::write(opts.out.join("summary.csv"), summary)
         .with_context(|| format!("writing {}", opts.out.join("summary.csv").display()))?;
+    let warnings = opts.out.join("warnings.csv");
+    std::fs::write(&warnings, warnings_csv(&out.warnings))
+        .with_context(|| format!("writing {}", warnings.display()))?;
     if !opts.quiet {
         print!("{}", summary_table(&out.checks));
+        print!("{}", warnings_text(&out.warnings));
         println!("written to {}", opts.out.display());
     }
     Ok(out)
@@ -293,6 +305,38 @@ pub fn summary_csv(checks: &[Check]) -> String {
             if c.pass { "PASS" } else { "FAIL" },
             c.note.replace('"', "'")
         );
+    }
+    s
+}
+
+/// The guard-rail warnings as CSV: one row per scenario and monitor that held.
+pub fn warnings_csv(w: &[(String, powerbond::monitor::Warning)]) -> String {
+    let mut s = String::from("scenario,warning,first_t,last_t,count,of,extreme,limit,message\n");
+    for (sc, w) in w {
+        let _ = writeln!(
+            s,
+            "{sc},{},{},{},{},{},{},{},\"{}\"",
+            w.name,
+            w.first_t,
+            w.last_t,
+            w.count,
+            w.of,
+            w.extreme,
+            w.limit,
+            w.message.replace('"', "'")
+        );
+    }
+    s
+}
+
+/// The guard-rail warnings as text lines (nothing when there are none).
+pub fn warnings_text(w: &[(String, powerbond::monitor::Warning)]) -> String {
+    let mut s = String::new();
+    if !w.is_empty() {
+        let _ = writeln!(s, "\n{} warning(s) (not failures):", w.len());
+        for (sc, w) in w {
+            let _ = writeln!(s, "warning: {sc}: {w}");
+        }
     }
     s
 }

@@ -1,5 +1,5 @@
 //! Tests of the `powerbond` command-line tool: the real binary run on the examples and on
-//! bad input (tests/fixtures), checking exit codes (0 ok, 2 bad input, 3 solver failure),
+//! bad input (tests/fixtures and the corpus tests/bad-input), checking exit codes (0 ok, 2 bad input, 3 solver failure),
 //! messages and the CSV it writes.
 
 use std::path::{Path, PathBuf};
@@ -18,10 +18,17 @@ fn example(name: &str) -> PathBuf {
     root().join("examples").join(name)
 }
 
+/// A test model: tests/fixtures, or the bad-input corpus tests/bad-input/models at the
+/// repository root.
 fn fixture(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    let local = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/fixtures")
-        .join(name)
+        .join(name);
+    if local.exists() {
+        local
+    } else {
+        root().join("tests/bad-input/models").join(name)
+    }
 }
 
 /// A fresh path in the temp directory.

@@ -13,6 +13,7 @@ pub mod experiment;
 pub mod expr;
 pub mod graph;
 pub mod model;
+pub mod monitor;
 pub mod sim;
 pub mod solve;
 pub mod units;

@@ -43,6 +43,8 @@ pub struct SimResult {
     pub stats: SolverStats,
     /// What stopped the run early, if anything (the rows computed before are kept).
     pub error: Option<SolveError>,
+    /// Guard rails that held during the run (see [`crate::monitor`]); not failures.
+    pub warnings: Vec<crate::monitor::Warning>,
 }
 
 impl SimResult {
@@ -98,7 +100,9 @@ pub fn simulate_from(sys: &System, x0: &[f64], opts: &SolverOptions) -> SimResul
         (Some(_), Some((t, msg))) => Some(SolveError::Integrator { t, msg }),
         (e, _) => e,
     };
+    let warnings = crate::monitor::evaluate(sys, &sol.t, &sol.x, &rows, opts);
     SimResult {
+        warnings,
         names: sys.output_names().to_vec(),
         t: sol.t,
         rows,

@@ -64,6 +64,14 @@ pub enum CompileError {
         /// Blocks on the cycle.
         blocks: Vec<String>,
     },
+    /// An initial state that evaluates to NaN or infinity (e.g. `q0 = "1 / z"` with `z = 0`).
+    #[error("the initial value of the state {state} is {value}: it must be finite (check the initial-value field of its element and the parameters it uses)")]
+    NonFiniteInitial {
+        /// State name (`element.q`, `element.p`, ...).
+        state: String,
+        /// The value.
+        value: f64,
+    },
     /// An internal inconsistency (a bug): please report it.
     #[error("internal error: {0}")]
     Internal(String),
@@ -103,6 +111,10 @@ impl CompileError {
             CompileError::NonlinearLoop { elements, .. }
             | CompileError::SingularLoop { elements, .. } => elements.clone(),
             CompileError::SignalLoop { blocks } => blocks.clone(),
+            CompileError::NonFiniteInitial { state, .. } => {
+                let el = state.rsplit_once('.').map_or(state.as_str(), |(e, _)| e);
+                vec![el.to_string(), state.clone()]
+            }
             CompileError::UnknownInput { .. } | CompileError::Internal(_) => vec![],
         }
     }

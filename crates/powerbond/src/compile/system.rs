@@ -116,6 +116,10 @@ pub struct System {
     pub(crate) input_vars: Vec<(String, Var)>,
     /// Stored energy at the initial state (J), for the balance residual column.
     stored_energy0: f64,
+    /// Guard rails (see [`crate::monitor`]); their quantity and limit are evaluated with
+    /// the outputs, from `monitor_base` on in the output tape.
+    monitors: Vec<crate::monitor::MonitorInfo>,
+    monitor_base: usize,
 }
 
 impl std::fmt::Debug for System {
@@ -372,6 +376,25 @@ pub(crate) fn build(
     let jac_tape = Tape::new(&pool, &jac).map_err(|e| CompileError::Internal(e.to_string()))?;
     let mut out_all = outputs.clone();
     out_all.extend_from_slice(&time_event_exprs);
+    // ---- monitors: quantity and limit of each, evaluated with the outputs
+    let monitor_base = out_all.len();
+    let mut monitors = Vec::new();
+    for m in &model.monitors {
+        let q = subst_syms(&mut pool, m.quantity);
+        let l = subst_syms(&mut pool, m.limit);
+        if pool.depends_on(q, |v| matches!(v, Var::Unknown(_)))
+            || pool.depends_on(l, |v| matches!(v, Var::Unknown(_)))
+        {
+            continue; // refers to a quantity eliminated by causality: not monitored
+        }
+        out_all.push(q);
+        out_all.push(l);
+        monitors.push(crate::monitor::MonitorInfo {
+            name: m.name.clone(),
+            kind: m.kind,
+            message: m.message.clone(),
+        });
+    }
     out_all.push(stored_energy);
     let n_out_all = out_all.len();
     let out_tape = Tape::new(&pool, &out_all).map_err(|e| CompileError::Internal(e.to_string()))?;
@@ -439,9 +462,17 @@ pub(crate) fn build(
         }),
         input_vars: Vec::new(),
         stored_energy0: 0.0,
+        monitors,
+        monitor_base,
         pool,
     };
     sys.apply_params();
+    if let Some(i) = sys.x0.iter().position(|v| !v.is_finite()) {
+        return Err(CompileError::NonFiniteInitial {
+            state: sys.state_names[i].clone(),
+            value: sys.x0[i],
+        });
+    }
     Ok(sys)
 }
 
@@ -636,6 +667,19 @@ impl System {
         let r = buf.clone();
         tp.out_buf = buf;
         r
+    }
+
+    /// The guard rails of this system (see [`crate::monitor`]).
+    pub fn monitors(&self) -> &[crate::monitor::MonitorInfo] {
+        &self.monitors
+    }
+
+    /// The quantity and the limit of every monitor at (t, x) into `out` (length
+    /// `2 * monitors().len()`: quantity, limit, quantity, limit, ...).
+    pub fn monitor_values(&self, t: f64, x: &[f64], out: &mut [f64]) {
+        let buf = self.eval_out(t, x);
+        let k = 2 * self.monitors.len();
+        out[..k].copy_from_slice(&buf[self.monitor_base..self.monitor_base + k]);
     }
 
     /// Stored energy (J) at (t, x).

@@ -249,6 +249,27 @@ impl<'a> Expansion<'a> {
         self.ports.insert(port.to_string(), self.q(inner));
     }
 
+    /// Declare a guard rail of this instance: a warning named `instance.local` when
+    /// `quantity` is below (or above) `limit` at an output instant (both expressions of
+    /// the model, qualified names; see [`crate::monitor`]).
+    pub fn monitor(
+        &mut self,
+        local: &str,
+        quantity: &str,
+        kind: crate::monitor::MonitorKind,
+        limit: &str,
+        message: &str,
+    ) {
+        self.spec.monitors.push(crate::monitor::MonitorSpec {
+            name: self.q(local),
+            quantity: quantity.to_string(),
+            kind,
+            limit: limit.to_string(),
+            message: message.to_string(),
+            loc: self.loc.clone(),
+        });
+    }
+
     /// An error at the instance.
     pub fn error(&self, kind: ErrorKind, msg: impl Into<String>) -> ModelError {
         ModelError::new(kind, self.loc.clone(), msg)
@@ -406,12 +427,11 @@ pub fn expand_all(spec: &mut ModelSpec) -> Result<(), ModelError> {
                                     ErrorKind::Unit,
                                     v.loc.clone(),
                                     format!(
-                                        "component '{}', parameter '{}': '{s}' is {}, expected {} ({})",
+                                        "component '{}', parameter '{}': '{s}' is {}, expected {}",
                                         inst.name,
                                         p.name,
                                         q.dim.describe(),
                                         p.dim.describe(),
-                                        p.unit
                                     ),
                                 ));
                             }

@@ -226,6 +226,21 @@ fn num(map: &SourceMap, v: &SV<'_>, what: &str) -> Result<f64, ModelError> {
     Ok(x)
 }
 
+/// A number that must be positive (times, tolerances).
+fn positive(map: &SourceMap, v: &SV<'_>, what: &str) -> Result<f64, ModelError> {
+    let x = num(map, v, what)?;
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(err(
+            map,
+            v.span().start,
+            ErrorKind::NonPhysical,
+            format!("{what} is {x}; it must be positive"),
+        ))
+    }
+}
+
 fn text(map: &SourceMap, v: &SV<'_>, what: &str) -> Result<String, ModelError> {
     match v.get_ref() {
         DeValue::String(s) => Ok(s.to_string()),
@@ -279,6 +294,15 @@ fn unknown(map: &SourceMap, off: usize, key: &str, section: &str, expected: &str
 /// Read an experiment from TOML text (`file` names it in messages).
 pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelError> {
     let map = SourceMap::new(file, src);
+    if src.trim().is_empty() {
+        return Err(err(
+            &map,
+            0,
+            ErrorKind::Syntax,
+            "the experiment file is empty",
+        ));
+    }
+    crate::model::guard_text(&map, src)?;
     let doc = DeTable::parse(src).map_err(|e| {
         let off = e.span().map(|s| s.start).unwrap_or(0);
         err(
@@ -340,11 +364,22 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
                 for (kk, vv) in table(&map, v, "[simulation]")?.iter() {
                     let w = format!("[simulation] {}", kk.get_ref());
                     match kk.get_ref().as_ref() {
-                        "t_end" => ex.t_end = Some(num(&map, vv, &w)?),
-                        "dt_out" => ex.dt_out = Some(num(&map, vv, &w)?),
-                        "rtol" => ex.rtol = Some(num(&map, vv, &w)?),
-                        "atol" => ex.atol = Some(num(&map, vv, &w)?),
-                        "solver" => ex.solver = Some(text(&map, vv, &w)?),
+                        "t_end" => ex.t_end = Some(positive(&map, vv, &w)?),
+                        "dt_out" => ex.dt_out = Some(positive(&map, vv, &w)?),
+                        "rtol" => ex.rtol = Some(positive(&map, vv, &w)?),
+                        "atol" => ex.atol = Some(positive(&map, vv, &w)?),
+                        "solver" => {
+                            let s = text(&map, vv, &w)?;
+                            if let Err(e) = s.parse::<Method>() {
+                                return Err(err(
+                                    &map,
+                                    vv.span().start,
+                                    ErrorKind::UnknownName,
+                                    format!("{w}: {e}"),
+                                ));
+                            }
+                            ex.solver = Some(s);
+                        }
                         other => {
                             return Err(unknown(
                                 &map,
@@ -443,6 +478,14 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
                         "[frequency] needs an input and an output",
                     ));
                 }
+                if !(a > 0.0 && a < b) {
+                    return Err(err(
+                        &map,
+                        off,
+                        ErrorKind::NonPhysical,
+                        format!("[frequency] range [{a}, {b}] Hz: need 0 < f_min < f_max"),
+                    ));
+                }
                 freq = Some((i, o, a, b, n));
             }
             "acceptance" => {
@@ -532,7 +575,20 @@ fn read_acceptance(map: &SourceMap, v: &SV<'_>) -> Result<Acceptance, ModelError
     for (k, x) in t.iter() {
         let w = format!("acceptance {}", k.get_ref());
         match k.get_ref().as_ref() {
-            "metric" => a.metric = text(map, x, &w)?,
+            "metric" => {
+                a.metric = text(map, x, &w)?;
+                let known = METRICS
+                    .split(", ")
+                    .filter_map(|m| m.split_whitespace().next());
+                if !known.clone().any(|m| m == a.metric) {
+                    return Err(err(
+                        map,
+                        x.span().start,
+                        ErrorKind::UnknownName,
+                        format!("unknown metric '{}' (known: {METRICS})", a.metric),
+                    ));
+                }
+            }
             "signal" => a.signal = Some(text(map, x, &w)?),
             "reference" => a.reference = Some(text(map, x, &w)?),
             "t_from" => a.t_from = Some(num(map, x, &w)?),

@@ -344,6 +344,8 @@ pub struct Model {
     pub outputs: Vec<Output>,
     /// Default simulation settings.
     pub sim: SimSettings,
+    /// Guard rails: conditions reported as warnings after a run.
+    pub monitors: Vec<crate::monitor::Monitor>,
 }
 
 impl Model {

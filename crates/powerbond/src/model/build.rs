@@ -1189,7 +1189,14 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
         let mut v = o.value.clone();
         v.loc = floc(&v.loc);
         let e = ctx.expr(&v, &[], None, &format!("output '{}'", o.name))?;
-        if ctx.model.outputs.iter().any(|x| x.name == o.name) || o.name == "time" {
+        if o.name == "time" {
+            return Err(err(
+                ErrorKind::Duplicate,
+                &floc(&o.loc),
+                "the output name 'time' is taken by the time column; choose another name",
+            ));
+        }
+        if ctx.model.outputs.iter().any(|x| x.name == o.name) {
             return Err(err(
                 ErrorKind::Duplicate,
                 &floc(&o.loc),
@@ -1200,6 +1207,24 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
             name: o.name.clone(),
             expr: e,
             loc: floc(&o.loc),
+        });
+    }
+    // ---- monitors (guard rails declared by components)
+    for m in &spec.monitors {
+        let loc = floc(&m.loc);
+        let side = |s: &str| Spanned {
+            value: Value::Text(s.to_string()),
+            loc: loc.clone(),
+        };
+        let what = format!("monitor '{}'", m.name);
+        let quantity = ctx.expr(&side(&m.quantity), &[], None, &what)?;
+        let limit = ctx.expr(&side(&m.limit), &[], None, &what)?;
+        ctx.model.monitors.push(crate::monitor::Monitor {
+            name: m.name.clone(),
+            quantity,
+            kind: m.kind,
+            limit,
+            message: m.message.clone(),
         });
     }
     let _ = &ctx.file;

@@ -10,7 +10,10 @@ mod toml;
 pub use build::{build, BLOCK_TYPES, ELEMENT_TYPES};
 pub use error::{ErrorKind, ModelError, SourceMap};
 pub use spec::{BondSpec, Field, ItemSpec, ModelSpec, OutputSpec, ParamSpec, Spanned, Value};
-pub use toml::{read_model_file, read_model_str, text_of, FORMAT_VERSION};
+pub(crate) use toml::guard_text;
+pub use toml::{
+    read_model_file, read_model_str, text_of, FORMAT_VERSION, MAX_FILE_BYTES, MAX_NESTING,
+};
 
 /// Read and validate a model file.
 pub fn load(path: &std::path::Path) -> Result<crate::graph::Model, ModelError> {

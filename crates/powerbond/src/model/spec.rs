@@ -162,6 +162,8 @@ pub struct ModelSpec {
     pub outputs: Vec<OutputSpec>,
     /// Simulation defaults.
     pub sim: SimSettings,
+    /// Guard rails declared by components (warnings, not failures).
+    pub monitors: Vec<crate::monitor::MonitorSpec>,
     /// Parameter overrides (`--set NAME=VALUE`), applied after component expansion and
     /// validated like values written in the file.
     pub overrides: Vec<(String, String)>,

@@ -8,6 +8,111 @@ use toml::de::{DeTable, DeValue};
 /// The model format version this reader understands.
 pub const FORMAT_VERSION: i64 = 1;
 
+/// Largest model or experiment file accepted (bytes): 16 MiB, far above any real model,
+/// so a wrong file (a log, a data dump) is refused at once instead of parsed.
+pub const MAX_FILE_BYTES: usize = 16 << 20;
+
+/// Deepest nesting of arrays, tables and dotted-key parts accepted before parsing (the
+/// TOML parser and the reader recurse on nesting; real models need fewer than 5 levels).
+pub const MAX_NESTING: usize = 64;
+
+/// Refuse text that is too large or nested too deeply, before the TOML parser sees it.
+/// The scan skips strings and comments; depth counts open `[`/`{` plus the dots of the
+/// key being written (a dotted key `a.b.c` nests tables too).
+pub(crate) fn guard_text(map: &SourceMap, text: &str) -> Result<(), ModelError> {
+    if text.len() > MAX_FILE_BYTES {
+        return Err(ModelError::new(
+            ErrorKind::Syntax,
+            map.loc(0),
+            format!(
+                "the file is {:.1} MB; model and experiment files are limited to {} MB",
+                text.len() as f64 / 1e6,
+                MAX_FILE_BYTES >> 20
+            ),
+        ));
+    }
+    let b = text.as_bytes();
+    let mut stack: Vec<u8> = Vec::new();
+    let mut key = true; // writing a key (dots nest), not a value
+    let mut dots = 0usize;
+    let mut i = 0;
+    let deep = |off: usize| {
+        ModelError::new(
+            ErrorKind::Syntax,
+            map.loc(off),
+            format!(
+                "nesting deeper than {MAX_NESTING} levels (arrays, tables or dotted keys): not a model file"
+            ),
+        )
+    };
+    while i < b.len() {
+        let c = b[i];
+        match c {
+            b'#' => {
+                while i < b.len() && b[i] != b'\n' {
+                    i += 1;
+                }
+                continue;
+            }
+            b'"' | b'\'' => {
+                let triple = b.get(i..i + 3) == Some(&[c, c, c][..]);
+                i += if triple { 3 } else { 1 };
+                while i < b.len() {
+                    if c == b'"' && b[i] == b'\\' {
+                        i += 2;
+                        continue;
+                    }
+                    if triple {
+                        if b.get(i..i + 3) == Some(&[c, c, c][..]) {
+                            i += 3;
+                            break;
+                        }
+                    } else if b[i] == c || b[i] == b'\n' {
+                        i += 1;
+                        break;
+                    }
+                    i += 1;
+                }
+                continue;
+            }
+            b'[' | b'{' => {
+                stack.push(c);
+                if c == b'{' {
+                    key = true;
+                    dots = 0;
+                }
+                if stack.len() + dots > MAX_NESTING {
+                    return Err(deep(i));
+                }
+            }
+            b']' | b'}' => {
+                stack.pop();
+            }
+            b'=' => {
+                key = false;
+                dots = 0;
+            }
+            b',' if stack.last() == Some(&b'{') => {
+                key = true;
+                dots = 0;
+            }
+            b'\n' if stack.is_empty() => {
+                key = true;
+                dots = 0;
+            }
+            b'.' if key => {
+                dots += 1;
+                if stack.len() + dots > MAX_NESTING {
+                    return Err(deep(i));
+                }
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    Ok(())
+}
+
 type SV<'a> = toml::Spanned<DeValue<'a>>;
 
 struct Reader<'s> {
@@ -307,6 +412,7 @@ pub fn read_model_str(file: &str, text: &str) -> Result<ModelSpec, ModelError> {
             "the model file is empty",
         ));
     }
+    guard_text(&map, text)?;
     let doc = DeTable::parse(text).map_err(|e| {
         let off = e.span().map(|s| s.start).unwrap_or(0);
         ModelError::new(
@@ -431,7 +537,17 @@ pub fn read_model_str(file: &str, text: &str) -> Result<ModelSpec, ModelError> {
                         "dt_out" => spec.sim.dt_out = r.number(sv, &what)?,
                         "rtol" => spec.sim.rtol = r.number(sv, &what)?,
                         "atol" => spec.sim.atol = r.number(sv, &what)?,
-                        "solver" => spec.sim.solver = r.string(sv, &what)?,
+                        "solver" => {
+                            let s = r.string(sv, &what)?;
+                            if let Err(e) = s.parse::<crate::solve::Method>() {
+                                return Err(r.err(
+                                    ErrorKind::UnknownName,
+                                    sv.span().start,
+                                    format!("[simulation] solver: {e}"),
+                                ));
+                            }
+                            spec.sim.solver = s;
+                        }
                         other => {
                             return Err(r.err(
                                 ErrorKind::UnknownKey,

@@ -358,6 +358,21 @@ fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
             ));
         }
     }
+    if let (Some((lb, _)), Some((lp, _)), Some((x0, loc))) =
+        (lit("L_barrel"), lit("L_piston"), lit("x0"))
+    {
+        let stroke = lb - lp;
+        if !(0.0..=stroke).contains(&x0) {
+            return Err(ModelError::new(
+                ErrorKind::NonPhysical,
+                loc,
+                format!(
+                    "component '{}' (cylinder), parameter 'x0' is {x0} m; the initial position must lie within the stroke [0, {stroke}] m (L_barrel - L_piston)",
+                    ex.name
+                ),
+            ));
+        }
+    }
     let m_p = lit("m_p").map(|v| v.0);
     let m_l = lit("M_L").map(|v| v.0);
     if let (Some(a), Some((b, loc))) = (m_p, lit("M_L")) {
@@ -510,6 +525,33 @@ fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
     ex.output(
         "q_B_in",
         &format!("{} - {} - {}", q("CB.f"), q("TB.f2"), q("RL.f")),
+    );
+
+    // Guard rails (warnings): cavitation and the end stops.
+    use crate::monitor::MonitorKind::{Above, Below};
+    let near_vap = format!("{p_vap} + 1000");
+    for (side, c) in [("A", "CA.e"), ("B", "CB.e")] {
+        ex.monitor(
+            &format!("cavitation_{side}"),
+            &q(c),
+            Below,
+            &near_vap,
+            &format!("the pressure in chamber {side} reached the vapour pressure (within 1 kPa): the oil cavitates; the model holds the pressure there, the result is only qualitative"),
+        );
+    }
+    ex.monitor(
+        "end_stop_cap",
+        &x,
+        Below,
+        "0",
+        "the piston ran into the cap-end stop (x < 0)",
+    );
+    ex.monitor(
+        "end_stop_rod",
+        &x,
+        Above,
+        &stroke,
+        "the piston ran into the rod-end stop (x > stroke)",
     );
     Ok(())
 }

@@ -58,6 +58,12 @@ beta = 1.5 GPa.",
     expand,
 };
 
-fn expand(_: &mut crate::components::Expansion<'_>) -> Result<(), ModelError> {
+fn expand(ex: &mut crate::components::Expansion<'_>) -> Result<(), ModelError> {
+    // Values written as literals must be physical (expressions are checked when used).
+    let pos = |v: f64| v > 0.0;
+    super::cylinder::check(ex, "rho", "kg/m^3", pos, "positive")?;
+    super::cylinder::check(ex, "nu", "m^2/s", pos, "positive")?;
+    super::cylinder::check(ex, "mu", "Pa s", pos, "positive")?;
+    super::cylinder::check(ex, "beta", "Pa", pos, "positive")?;
     Ok(())
 }

@@ -218,5 +218,26 @@ fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
             ex.output(&format!("q_{k}"), &ex.q(&format!("S{k}.f")));
         }
     }
+    // Guard rail: the lowest segment pressure below the vapour pressure (the hose's
+    // compliance is linear, so nothing in the model stops it going there).
+    let pressures: Vec<String> = (1..=n).map(|k| ex.q(&format!("C{k}.e"))).collect();
+    let lowest = min_tree(&pressures);
+    let p_vap = ex.fluid("p_vap");
+    ex.monitor(
+        "cavitation",
+        &lowest,
+        crate::monitor::MonitorKind::Below,
+        &p_vap,
+        "a segment pressure of the hose fell below the vapour pressure: the oil would cavitate, which this linear hose model does not represent",
+    );
     Ok(())
+}
+
+/// `min(a, b, ...)` as a balanced tree of two-argument `min` (shallow for many segments).
+fn min_tree(v: &[String]) -> String {
+    match v.len() {
+        0 => "0".into(),
+        1 => v[0].clone(),
+        n => format!("min({}, {})", min_tree(&v[..n / 2]), min_tree(&v[n / 2..])),
+    }
 }

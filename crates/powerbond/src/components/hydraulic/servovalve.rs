@@ -349,5 +349,23 @@ fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
     ex.output("q_A", &q_a);
     let q_b = format!("{} - {}", ex.q("q_PB"), ex.q("q_BT"));
     ex.output("q_B", &q_b);
+
+    // Guard rails (warnings): the valve saturates.
+    use crate::monitor::MonitorKind::Above;
+    let spool = format!("abs({})", ex.q("x_v"));
+    ex.monitor(
+        "spool_limit",
+        &spool,
+        Above,
+        "1",
+        "the spool reached its travel limit (|x_v| > 1): the opening is clamped, the valve saturates",
+    );
+    ex.monitor(
+        "command_limit",
+        &format!("abs({u})"),
+        Above,
+        "1",
+        "the command is beyond the rated current (|u| > 1)",
+    );
     Ok(())
 }

@@ -1,0 +1,236 @@
+//! Physics guard rails: conditions that do not stop a run but make its result suspect.
+//!
+//! A **monitor** is a named condition `quantity < limit` or `quantity > limit` with a
+//! message. Components declare them at expansion ([`crate::components::Expansion::monitor`]):
+//! the cylinder for its chamber pressures reaching the vapour pressure and for the piston
+//! running into an end stop, the servovalve for its spool at the travel limit and a
+//! command beyond the rated current, the hose for a segment pressure below the vapour
+//! pressure. Both sides are expressions of the model (states, outputs, parameters, `t`).
+//!
+//! The simulation evaluates every monitor at the output instants
+//! ([`crate::sim::simulate`]) and reports each one that held at least once as a
+//! [`Warning`]: the first and last instant, how many instants and the extreme value. When
+//! the system was compiled with energy columns, the energy balance residual is checked too
+//! (see [`energy_tolerance`]). Warnings never fail a run; `powerbond simulate` prints them
+//! to standard error, `powerbond run` and `powerbond shaker` print them after the summary
+//! table and write them to `warnings.csv`.
+
+use crate::graph::Loc;
+use crate::solve::SolverOptions;
+use std::fmt;
+
+/// Which side of the limit is the trouble.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MonitorKind {
+    /// The warning holds while `quantity < limit`.
+    Below,
+    /// The warning holds while `quantity > limit`.
+    Above,
+}
+
+impl MonitorKind {
+    /// Whether `value` is on the wrong side of `limit` (false for NaN).
+    pub fn holds(self, value: f64, limit: f64) -> bool {
+        match self {
+            MonitorKind::Below => value < limit,
+            MonitorKind::Above => value > limit,
+        }
+    }
+
+    /// `<` or `>`.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            MonitorKind::Below => "<",
+            MonitorKind::Above => ">",
+        }
+    }
+}
+
+/// A monitor as written by a component (expressions as text, names qualified).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MonitorSpec {
+    /// Qualified name (`cyl.cavitation_A`).
+    pub name: String,
+    /// The watched quantity: an expression of the model.
+    pub quantity: String,
+    /// Which side of the limit is the trouble.
+    pub kind: MonitorKind,
+    /// The limit: an expression of the model (usually of parameters).
+    pub limit: String,
+    /// What it means, for the user.
+    pub message: String,
+    /// Where the declaring instance is.
+    pub loc: Loc,
+}
+
+/// A monitor of a validated model: both sides as expressions of the model's pool.
+#[derive(Clone, Debug)]
+pub struct Monitor {
+    /// Qualified name.
+    pub name: String,
+    /// The watched quantity.
+    pub quantity: crate::expr::E,
+    /// Which side of the limit is the trouble.
+    pub kind: MonitorKind,
+    /// The limit.
+    pub limit: crate::expr::E,
+    /// What it means.
+    pub message: String,
+}
+
+/// A monitor of a compiled system (its expressions are evaluated with the outputs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MonitorInfo {
+    /// Qualified name.
+    pub name: String,
+    /// Which side of the limit is the trouble.
+    pub kind: MonitorKind,
+    /// What it means.
+    pub message: String,
+}
+
+/// A guard rail that held during a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Warning {
+    /// The monitor's name, or `energy_balance`.
+    pub name: String,
+    /// What it means.
+    pub message: String,
+    /// First output instant at which it held (s).
+    pub first_t: f64,
+    /// Last output instant at which it held (s).
+    pub last_t: f64,
+    /// Output instants at which it held.
+    pub count: usize,
+    /// Output instants of the run.
+    pub of: usize,
+    /// The most extreme value of the quantity while it held (for the energy balance: the
+    /// largest |residual|, J).
+    pub extreme: f64,
+    /// The limit at that instant.
+    pub limit: f64,
+    /// `<` or `>`.
+    pub symbol: &'static str,
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}: {} (from t = {} s to t = {} s, {} of {} output instants; extreme {:.6e} {} limit {:.6e})",
+            self.name,
+            self.message,
+            self.first_t,
+            self.last_t,
+            self.count,
+            self.of,
+            self.extreme,
+            self.symbol,
+            self.limit
+        )
+    }
+}
+
+/// The energy balance tolerance relative to the energy turned over: the residual
+/// `E_stored - E_stored(0) - E_in + E_diss` is flagged when `|residual| >
+/// energy_tolerance(rtol) * S + 1e-12 J`, with `S` the largest of `|E_stored|`,
+/// `|E_stored - E_stored(0)|`, `E_in` and `E_diss` so far. `max(1000 rtol, 1e-6)`: the quadratures carry the
+/// integrator's local error, which accumulates over the run.
+pub fn energy_tolerance(rtol: f64) -> f64 {
+    (1000.0 * rtol).max(1e-6)
+}
+
+/// Collect the warnings of a run: each monitor of `sys` at each output instant `(t[k],
+/// x[k])`, and the energy balance from the energy columns of `rows` when there are any.
+pub fn evaluate(
+    sys: &crate::compile::System,
+    t: &[f64],
+    x: &[Vec<f64>],
+    rows: &[Vec<f64>],
+    opts: &SolverOptions,
+) -> Vec<Warning> {
+    let mons = sys.monitors();
+    let mut found: Vec<Option<Warning>> = vec![None; mons.len()];
+    let mut buf = vec![0.0; 2 * mons.len()];
+    if !mons.is_empty() {
+        for (tk, xk) in t.iter().zip(x) {
+            sys.monitor_values(*tk, xk, &mut buf);
+            for (i, m) in mons.iter().enumerate() {
+                let (v, lim) = (buf[2 * i], buf[2 * i + 1]);
+                if !m.kind.holds(v, lim) {
+                    continue;
+                }
+                let w = found[i].get_or_insert_with(|| Warning {
+                    name: m.name.clone(),
+                    message: m.message.clone(),
+                    first_t: *tk,
+                    last_t: *tk,
+                    count: 0,
+                    of: t.len(),
+                    extreme: v,
+                    limit: lim,
+                    symbol: m.kind.symbol(),
+                });
+                w.last_t = *tk;
+                w.count += 1;
+                // "more extreme": further past the limit.
+                if (v - lim).abs() > (w.extreme - w.limit).abs() {
+                    w.extreme = v;
+                    w.limit = lim;
+                }
+            }
+        }
+    }
+    let mut out: Vec<Warning> = found.into_iter().flatten().collect();
+    if let Some(ec) = &sys.energy {
+        out.extend(energy_warning(t, rows, ec, opts.rtol));
+    }
+    out
+}
+
+fn energy_warning(
+    t: &[f64],
+    rows: &[Vec<f64>],
+    ec: &crate::compile::EnergyColumns,
+    rtol: f64,
+) -> Option<Warning> {
+    let tol = energy_tolerance(rtol);
+    let e0 = rows.first().map(|r| r[ec.stored])?;
+    let mut scale: f64 = 0.0;
+    let mut w: Option<Warning> = None;
+    for (tk, r) in t.iter().zip(rows) {
+        let s = r[ec.stored]
+            .abs()
+            .max((r[ec.stored] - e0).abs())
+            .max(r[ec.e_in].abs())
+            .max(r[ec.e_diss].abs());
+        if s.is_finite() {
+            scale = scale.max(s);
+        }
+        let res = r[ec.residual].abs();
+        let lim = tol * scale + 1e-12;
+        if !(res > lim) {
+            continue;
+        }
+        let w = w.get_or_insert_with(|| Warning {
+            name: "energy_balance".into(),
+            message: format!(
+                "the energy balance residual E_stored - E_stored(0) - E_in + E_diss exceeds {tol:e} of the energy turned over: the solution is not accurate (tighten rtol/atol or shorten the fixed step)"
+            ),
+            first_t: *tk,
+            last_t: *tk,
+            count: 0,
+            of: t.len(),
+            extreme: res,
+            limit: lim,
+            symbol: ">",
+        });
+        w.last_t = *tk;
+        w.count += 1;
+        if res > w.extreme {
+            w.extreme = res;
+            w.limit = lim;
+        }
+    }
+    w
+}
