@@ -46,7 +46,11 @@ fn cases() -> Vec<Case> {
         .get("case")
         .and_then(|v| v.get_ref().as_array())
         .unwrap_or_else(|| panic!("{path:?}: no [[case]]"));
-    let s = |t: &DeTable<'_>, k: &str| t.get(k).and_then(|v| v.get_ref().as_str()).map(String::from);
+    let s = |t: &DeTable<'_>, k: &str| {
+        t.get(k)
+            .and_then(|v| v.get_ref().as_str())
+            .map(String::from)
+    };
     list.iter()
         .map(|v| {
             let t = v.get_ref().as_table().expect("[[case]] is a table");
@@ -170,7 +174,10 @@ fn corpus_has_enough_cases() {
     assert!(c.len() >= 40, "only {} cases", c.len());
     let models = c.iter().filter(|c| c.command == "check").count();
     let experiments = c.iter().filter(|c| c.command == "run").count();
-    assert!(models >= 20 && experiments >= 10, "{models} models, {experiments} experiments");
+    assert!(
+        models >= 20 && experiments >= 10,
+        "{models} models, {experiments} experiments"
+    );
     // Every file of the corpus is a case (or the one valid model the experiments use).
     for sub in ["models", "experiments"] {
         for e in std::fs::read_dir(corpus().join(sub)).expect("corpus folder") {

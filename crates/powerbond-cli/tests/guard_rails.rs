@@ -101,10 +101,7 @@ fn relief_scenario_warns_of_cavitation_and_valve_saturation() {
     let data_a = first(&rows, |r| r[ia] < -1e5 + 1e3);
     let data_b = first(&rows, |r| r[ib] < -1e5 + 1e3);
     let find = |name: &str| w.iter().find(|x| x.1 == name).cloned();
-    let cav = [
-        ("cyl.cavitation_A", data_a),
-        ("cyl.cavitation_B", data_b),
-    ];
+    let cav = [("cyl.cavitation_A", data_a), ("cyl.cavitation_B", data_b)];
     assert!(
         cav.iter().any(|(_, d)| d.is_some()),
         "the relief scenario pulls a chamber to p_vap: {w:?}"
@@ -113,7 +110,11 @@ fn relief_scenario_warns_of_cavitation_and_valve_saturation() {
         match (find(name), data) {
             (Some(x), Some((t, n))) => {
                 assert_eq!(x.0, "relief");
-                assert!((x.2 - t).abs() < 1e-12, "{name}: first at {} vs data {t}", x.2);
+                assert!(
+                    (x.2 - t).abs() < 1e-12,
+                    "{name}: first at {} vs data {t}",
+                    x.2
+                );
                 assert_eq!(x.3, n, "{name}: count");
                 assert!(so.contains(&format!("warning: relief: {name}:")), "{so}");
             }
@@ -126,7 +127,10 @@ fn relief_scenario_warns_of_cavitation_and_valve_saturation() {
     let ix = col(&h, "x_v");
     let data = first(&rows, |r| r[ix].abs() > 1.0).expect("x_v overshoots 1");
     let sat = find("valve.spool_limit").expect("spool limit warning");
-    assert!((sat.2 - data.0).abs() < 1e-12 && sat.3 == data.1, "{sat:?} vs {data:?}");
+    assert!(
+        (sat.2 - data.0).abs() < 1e-12 && sat.3 == data.1,
+        "{sat:?} vs {data:?}"
+    );
     // The command is exactly the rating, never beyond it.
     assert!(find("valve.command_limit").is_none(), "{w:?}");
     let _ = std::fs::remove_dir_all(&out);
@@ -163,7 +167,10 @@ fn step_scenario_warns_only_of_the_spool_overshoot() {
         Some((t, n)) => {
             assert_eq!(w.len(), 1, "{w:?}");
             assert_eq!(w[0].1, "valve.spool_limit");
-            assert!((w[0].2 - t).abs() < 1e-12 && w[0].3 == n, "{w:?} vs {t}, {n}");
+            assert!(
+                (w[0].2 - t).abs() < 1e-12 && w[0].3 == n,
+                "{w:?} vs {t}, {n}"
+            );
             assert!(so.contains("1 warning(s) (not failures)"), "{so}");
         }
         None => assert!(w.is_empty(), "{w:?}"),
@@ -229,7 +236,10 @@ fn cylinder_driven_into_its_end_stop_warns() {
         .find(|l| l.starts_with("warning: cyl.end_stop_rod:"))
         .unwrap_or_else(|| panic!("no end-stop warning: {se}"));
     assert!(line.contains(&format!("from t = {t} s")), "{line} vs {t}");
-    assert!(line.contains(&format!(", {n} of {} output instants", rows.len())), "{line}");
+    assert!(
+        line.contains(&format!(", {n} of {} output instants", rows.len())),
+        "{line}"
+    );
     assert!(!se.contains("end_stop_cap"), "{se}");
     let _ = std::fs::remove_file(&f);
 }
@@ -268,10 +278,19 @@ fn energy_balance_residual_beyond_tolerance_warns() {
     let (h, rows) = csv(&f);
     let (ie, ir) = (col(&h, "E_stored"), col(&h, "E_residual"));
     let e0 = rows[0][ie];
-    assert!((e0 - 0.5 * 200.0 * 0.01).abs() < 1e-12, "E_stored(0) = k x0^2 / 2");
+    assert!(
+        (e0 - 0.5 * 200.0 * 0.01).abs() < 1e-12,
+        "E_stored(0) = k x0^2 / 2"
+    );
     let last = rows.last().expect("rows");
-    assert!(last[ie] < 0.5 * e0, "RK4 at h = 0.2 s loses energy: {last:?}");
-    assert!((last[ir] - (last[ie] - e0)).abs() < 1e-9, "residual = E - E0 here");
+    assert!(
+        last[ie] < 0.5 * e0,
+        "RK4 at h = 0.2 s loses energy: {last:?}"
+    );
+    assert!(
+        (last[ir] - (last[ie] - e0)).abs() < 1e-9,
+        "residual = E - E0 here"
+    );
     // With the default solver and tolerances the balance closes: no warning.
     let a = args("auto");
     let o = run(&a.iter().map(String::as_str).collect::<Vec<_>>());

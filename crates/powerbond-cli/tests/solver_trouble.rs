@@ -259,7 +259,8 @@ dt_out = 0.0001
 
 #[test]
 fn bad_limits_are_usage_errors() {
-    let m = "[model]\nname = \"x\"\n[signals]\nx = { type = \"integrator\", input = \"-x\", x0 = 1 }\n";
+    let m =
+        "[model]\nname = \"x\"\n[signals]\nx = { type = \"integrator\", input = \"-x\", x0 = 1 }\n";
     for (opt, val, want) in [
         ("--max-steps", "0", "--max-steps 0"),
         ("--wall-clock-limit", "0", "--wall-clock-limit 0"),
