@@ -209,7 +209,7 @@ fn energy_warning(
         }
         let res = r[ec.residual].abs();
         let lim = tol * scale + 1e-12;
-        if !(res > lim) {
+        if res.is_nan() || res <= lim {
             continue;
         }
         let w = w.get_or_insert_with(|| Warning {
