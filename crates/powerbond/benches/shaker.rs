@@ -1,0 +1,853 @@
+//! The speed benchmark of issue 7 (docs/performance.md): every figure, measured in one run
+//! as the median over repeated runs, printed in a table beside its target.
+//!
+//! ```sh
+//! bench/setup.sh                                  # SUNDIALS, scipy, the CVODE harness
+//! cargo bench -p powerbond --bench shaker         # the full run (a few minutes)
+//! cargo bench -p powerbond --bench shaker -- --quick   # a smoke run (fewer repetitions)
+//! ```
+//!
+//! A `harness = false` binary rather than criterion: the figures are ratios between
+//! measurements of one run (powerbond against the hand-written ODE, CVODE, scipy, the
+//! solvers against each other), targets and solver statistics, which a statistics
+//! harness does not print; and it needs no extra dependency.
+
+#[path = "common/shaker_ode.rs"]
+mod shaker_ode;
+
+use powerbond::compile::{compile, CompileOptions, System};
+use powerbond::experiment::read_experiment_str;
+use powerbond::model::{build, read_model_str};
+use powerbond::sim::{simulate, SimResult};
+use powerbond::solve::{solve, FixedScheme, Method, OdeSystem, SolverOptions, SolverStats};
+use shaker_ode::{Params, N, PA, PB, V, X, XV};
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+/// The repository root.
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn shaker_dir() -> PathBuf {
+    root().join("examples/shaker")
+}
+
+/// Run settings.
+struct Cfg {
+    /// Smoke run: one repetition of the slow figures, shorter scaling runs.
+    quick: bool,
+    /// Repetitions of a timed run (its median is reported).
+    reps: usize,
+}
+
+/// One line of the final table.
+struct Row {
+    figure: String,
+    measured: String,
+    target: String,
+    verdict: String,
+}
+
+#[derive(Default)]
+struct Table {
+    rows: Vec<Row>,
+}
+
+impl Table {
+    fn add(&mut self, figure: &str, measured: String, target: &str, verdict: &str) {
+        println!("  {figure}: {measured}   [target {target}: {verdict}]");
+        self.rows.push(Row {
+            figure: figure.into(),
+            measured,
+            target: target.into(),
+            verdict: verdict.into(),
+        });
+    }
+
+    fn print(&self) {
+        let w0 = self.rows.iter().map(|r| r.figure.len()).max().unwrap_or(6);
+        let w1 = self
+            .rows
+            .iter()
+            .map(|r| r.measured.len())
+            .max()
+            .unwrap_or(8);
+        let w2 = self.rows.iter().map(|r| r.target.len()).max().unwrap_or(6);
+        println!(
+            "\n| {:w0$} | {:w1$} | {:w2$} | verdict |",
+            "figure", "measured", "target"
+        );
+        println!(
+            "|{}|{}|{}|---------|",
+            "-".repeat(w0 + 2),
+            "-".repeat(w1 + 2),
+            "-".repeat(w2 + 2)
+        );
+        for r in &self.rows {
+            println!(
+                "| {:w0$} | {:w1$} | {:w2$} | {} |",
+                r.figure, r.measured, r.target, r.verdict
+            );
+        }
+    }
+}
+
+fn pass(ok: bool) -> &'static str {
+    if ok {
+        "pass"
+    } else {
+        "FAIL"
+    }
+}
+
+/// Median wall time (s) of `reps` calls of `f`, and the last result.
+fn timed<R>(reps: usize, mut f: impl FnMut() -> R) -> (f64, R) {
+    let mut times = Vec::with_capacity(reps.max(1));
+    let mut last = None;
+    for _ in 0..reps.max(1) {
+        let t0 = Instant::now();
+        let r = f();
+        times.push(t0.elapsed().as_secs_f64());
+        last = Some(r);
+    }
+    times.sort_by(f64::total_cmp);
+    let r = last.unwrap_or_else(|| unreachable!("at least one repetition"));
+    (times[times.len() / 2], r)
+}
+
+fn ms(s: f64) -> String {
+    if s >= 10.0 {
+        format!("{s:.1} s")
+    } else if s < 1e-3 {
+        format!("{:.1} µs", s * 1e6)
+    } else {
+        format!("{:.2} ms", s * 1e3)
+    }
+}
+
+fn stats_text(s: &SolverStats) -> String {
+    format!(
+        "{} steps ({} rejected), {} rhs, {} jac, {} LU",
+        s.steps, s.rejected_steps, s.rhs_evals, s.jac_evals, s.lu_factorizations
+    )
+}
+
+/// Model text -> ready `System` (what the compilation figure times).
+fn compile_text(name: &str, text: &str, set: &[(String, String)]) -> Result<System, String> {
+    let mut spec = read_model_str(name, text).map_err(|e| e.to_string())?;
+    for (k, v) in set {
+        spec.set(k, v);
+    }
+    let model = build(&spec).map_err(|e| e.to_string())?;
+    compile(&model, &CompileOptions::default()).map_err(|e| e.to_string())
+}
+
+/// A time experiment of examples/shaker: its compiled system and solver options.
+fn load_experiment(file: &str) -> Result<(System, SolverOptions), String> {
+    let path = shaker_dir().join(file);
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let ex = read_experiment_str(&path.display().to_string(), &text).map_err(|e| e.to_string())?;
+    let mpath = shaker_dir().join(&ex.model);
+    let mtext = std::fs::read_to_string(&mpath).map_err(|e| format!("{}: {e}", mpath.display()))?;
+    let mut spec =
+        read_model_str(&mpath.display().to_string(), &mtext).map_err(|e| e.to_string())?;
+    for (k, v) in &ex.set {
+        spec.set(k, v);
+    }
+    let model = build(&spec).map_err(|e| e.to_string())?;
+    let sys = compile(&model, &CompileOptions::default()).map_err(|e| e.to_string())?;
+    let method: Method = ex
+        .solver
+        .clone()
+        .unwrap_or_else(|| model.sim.solver.clone())
+        .parse()
+        .map_err(|e: powerbond::solve::SolveError| e.to_string())?;
+    let opts = SolverOptions {
+        method,
+        rtol: ex.rtol.unwrap_or(model.sim.rtol),
+        atol: vec![ex.atol.unwrap_or(model.sim.atol)],
+        t0: model.sim.t_start,
+        t_end: ex.t_end.unwrap_or(model.sim.t_end),
+        dt_out: ex.dt_out.unwrap_or(model.sim.dt_out),
+        ..SolverOptions::default()
+    };
+    Ok((sys, opts))
+}
+
+/// The hose-line model with hose A in `n` segments.
+fn hose_line_text(n: usize) -> Result<String, String> {
+    let path = shaker_dir().join("hose_line.toml");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let key = "segments = \"1\"";
+    if !text.contains(key) {
+        return Err(format!("{}: no `{key}` to rewrite", path.display()));
+    }
+    Ok(text.replace(key, &format!("segments = \"{n}\"")))
+}
+
+/// The hand-written simplified shaker behind powerbond's `OdeSystem` trait.
+struct HandOde {
+    p: Params,
+    pattern: Vec<(usize, usize)>,
+}
+
+impl HandOde {
+    fn new(p: Params) -> Self {
+        HandOde {
+            p,
+            pattern: shaker_ode::jacobian_pattern(),
+        }
+    }
+}
+
+fn state(x: &[f64]) -> [f64; N] {
+    let mut s = [0.0; N];
+    s.copy_from_slice(&x[..N]);
+    s
+}
+
+impl OdeSystem for HandOde {
+    fn n_states(&self) -> usize {
+        N
+    }
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        dx.copy_from_slice(&self.p.rhs(t, &state(x)));
+    }
+    fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
+        self.pattern.clone()
+    }
+    fn jacobian(&self, t: f64, x: &[f64], values: &mut [f64]) {
+        let j = self.p.jacobian(t, &state(x));
+        for (v, &(r, c)) in values.iter_mut().zip(&self.pattern) {
+            *v = j[r][c];
+        }
+    }
+}
+
+/// Largest relative difference between the analytic Jacobian and central differences
+/// along a few states of a trajectory (a check of the transcription).
+fn jacobian_check(p: &Params, states: &[Vec<f64>]) -> f64 {
+    let mut worst: f64 = 0.0;
+    let pat = shaker_ode::jacobian_pattern();
+    for (k, x) in states.iter().enumerate().step_by(states.len().max(10) / 10) {
+        let t = k as f64 * 1e-3 + 1e-4;
+        let s = state(x);
+        let j = p.jacobian(t, &s);
+        for c in 0..N {
+            let h = 1e-7 * s[c].abs().max(1e-6);
+            let (mut sp, mut sm) = (s, s);
+            sp[c] += h;
+            sm[c] -= h;
+            let (fp, fm) = (p.rhs(t, &sp), p.rhs(t, &sm));
+            for r in 0..N {
+                let fd = (fp[r] - fm[r]) / (2.0 * h);
+                let scale = fd.abs().max(j[r][c].abs()).max(1e-3);
+                let d = (fd - j[r][c]).abs() / scale;
+                if d > 1e-8 && !pat.contains(&(r, c)) {
+                    return f64::INFINITY; // an entry outside the pattern
+                }
+                worst = worst.max(d);
+            }
+        }
+    }
+    worst
+}
+
+/// What the external harnesses print: `key value` lines.
+struct External {
+    seconds: f64,
+    fields: Vec<(String, String)>,
+}
+
+impl External {
+    fn get(&self, k: &str) -> Option<&str> {
+        self.fields
+            .iter()
+            .find(|(n, _)| n == k)
+            .map(|(_, v)| v.as_str())
+    }
+    fn num(&self, k: &str) -> Option<f64> {
+        self.get(k).and_then(|v| v.parse().ok())
+    }
+}
+
+fn run_external(cmd: &mut Command) -> Result<External, String> {
+    let out = cmd
+        .output()
+        .map_err(|e| format!("cannot start {cmd:?}: {e} (run bench/setup.sh)"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "{cmd:?} failed: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        ));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let fields: Vec<(String, String)> = text
+        .lines()
+        .filter_map(|l| l.split_once(' '))
+        .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+        .collect();
+    let ext = External {
+        seconds: 0.0,
+        fields,
+    };
+    let seconds = ext
+        .num("median_seconds")
+        .ok_or_else(|| format!("{cmd:?}: no median_seconds in its output:\n{text}"))?;
+    Ok(External { seconds, ..ext })
+}
+
+/// Final (x, v, p_A, p_B, x_v) from an external harness.
+fn ext_final(e: &External) -> Option<[f64; 5]> {
+    Some([
+        e.num("final_x")?,
+        e.num("final_v")?,
+        e.num("final_pA")?,
+        e.num("final_pB")?,
+        e.num("final_xv")?,
+    ])
+}
+
+/// Final (x, v, p_A, p_B, x_v) of a powerbond run.
+fn sim_final(r: &SimResult) -> Option<[f64; 5]> {
+    Some([
+        r.last("x")?,
+        r.last("v")?,
+        r.last("p_A")?,
+        r.last("p_B")?,
+        r.last("x_v")?,
+    ])
+}
+
+fn diff_text(a: &[f64; 5], b: &[f64; 5]) -> (String, bool) {
+    let d: Vec<f64> = a.iter().zip(b).map(|(a, b)| (a - b).abs()).collect();
+    // bounds of tests/shaker_reference.rs: 0.05 mm, 0.1 mm/s, 0.05 MPa, 1e-4
+    let ok = d[0] < 0.05e-3 && d[1] < 1e-4 && d[2] < 0.05e6 && d[3] < 0.05e6 && d[4] < 1e-4;
+    (
+        format!(
+            "|dx| {:.1e} m, |dv| {:.1e} m/s, |dp_A| {:.1e} Pa, |dp_B| {:.1e} Pa, |dx_v| {:.1e}",
+            d[0], d[1], d[2], d[3], d[4]
+        ),
+        ok,
+    )
+}
+
+fn hand_final(sol: &powerbond::solve::Solution) -> Option<[f64; 5]> {
+    let x = sol.x.last()?;
+    Some([x[X], x[V], x[PA], x[PB], x[XV]])
+}
+
+const SOLVERS: [(&str, Method); 5] = [
+    ("auto", Method::Auto),
+    ("bdf", Method::Bdf),
+    ("esdirk34", Method::Esdirk),
+    ("trbdf2", Method::TrBdf2),
+    ("tsit45", Method::Explicit),
+];
+
+/// Median time of each solver on one benchmark (None: failed or over the time limit).
+fn solver_sweep(
+    name: &str,
+    reps: usize,
+    limit: Duration,
+    run: &dyn Fn(&SolverOptions) -> (Option<String>, SolverStats, Method),
+    base: &SolverOptions,
+    table: &mut Table,
+) {
+    let mut times: Vec<(&str, Option<f64>)> = Vec::new();
+    let mut auto_pick = String::new();
+    for (sname, m) in SOLVERS {
+        let opts = SolverOptions {
+            method: m,
+            wall_clock_limit: Some(limit),
+            ..base.clone()
+        };
+        // one run first: a failing or very slow solver is not repeated
+        let t0 = Instant::now();
+        let (err, stats, used) = run(&opts);
+        let first = t0.elapsed().as_secs_f64();
+        let t = if err.is_some() {
+            None
+        } else if first > 2.0 || reps <= 1 {
+            Some(first)
+        } else {
+            Some(timed(reps, || run(&opts)).0)
+        };
+        if m == Method::Auto {
+            auto_pick = used.to_string();
+        }
+        println!(
+            "    {name} --solver {sname}: {} ({}){}",
+            t.map_or("-".into(), ms),
+            stats_text(&stats),
+            err.map_or(String::new(), |e| format!(" FAILED: {e}"))
+        );
+        times.push((sname, t));
+    }
+    let best = times
+        .iter()
+        .skip(1)
+        .filter_map(|(n, t)| t.map(|t| (*n, t)))
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    let auto = times[0].1;
+    match (auto, best) {
+        (Some(a), Some((bn, b))) => {
+            let r = a / b;
+            table.add(
+                &format!("auto / best solver: {name}"),
+                format!("{r:.2} (auto = {auto_pick} {}, best {bn} {})", ms(a), ms(b)),
+                "<= 1.5",
+                pass(r <= 1.5),
+            );
+        }
+        _ => table.add(
+            &format!("auto / best solver: {name}"),
+            "auto or every solver failed".into(),
+            "<= 1.5",
+            "FAIL",
+        ),
+    }
+}
+
+fn sim_runner(
+    sys: &System,
+) -> impl Fn(&SolverOptions) -> (Option<String>, SolverStats, Method) + '_ {
+    move |o: &SolverOptions| {
+        let sol = solve(sys, sys.x0(), o);
+        (sol.error.map(|e| e.to_string()), sol.stats, sol.method)
+    }
+}
+
+/// The child process of the peak-memory figure: a 10 s step run with 1 ms output, then
+/// the peak resident set size (VmHWM) of this process.
+fn child_peak_memory() -> Result<(), String> {
+    let (sys, opts) = load_experiment("step.toml")?;
+    let opts = SolverOptions {
+        t_end: 10.0,
+        ..opts
+    };
+    let r = simulate(&sys, &opts);
+    if let Some(e) = &r.error {
+        return Err(format!("10 s step run failed: {e}"));
+    }
+    let status = std::fs::read_to_string("/proc/self/status").map_err(|e| e.to_string())?;
+    let hwm = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .ok_or("no VmHWM in /proc/self/status")?;
+    println!("rows {}", r.rows.len());
+    println!("vmhwm_kb {}", hwm.trim().trim_end_matches("kB").trim());
+    Ok(())
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "--child-peak-memory") {
+        if let Err(e) = child_peak_memory() {
+            eprintln!("error: {e}");
+            std::process::exit(3);
+        }
+        return;
+    }
+    if args.iter().any(|a| a == "--profile-step") {
+        // one step-scenario run and nothing else, for `valgrind --tool=callgrind`
+        match load_experiment("step.toml").map(|(sys, opts)| simulate(&sys, &opts)) {
+            Ok(r) => println!("{}", stats_text(&r.stats)),
+            Err(e) => {
+                eprintln!("error: {e}");
+                std::process::exit(3);
+            }
+        }
+        return;
+    }
+    if args.iter().any(|a| a == "-h" || a == "--help") {
+        println!(
+            "powerbond speed benchmark (docs/performance.md)\n\n\
+             usage: cargo bench -p powerbond --bench shaker [-- --quick]\n\n\
+             --quick   smoke run: one repetition, short scaling runs\n\
+             --profile-step   only one run of the step scenario (for callgrind)\n\
+             Run bench/setup.sh first for the CVODE and scipy comparisons."
+        );
+        return;
+    }
+    let quick = args.iter().any(|a| a == "--quick");
+    let cfg = Cfg {
+        quick,
+        reps: if quick { 1 } else { 5 },
+    };
+    let clock = Instant::now();
+    let mut table = Table::default();
+    if let Err(e) = run_all(&cfg, &mut table) {
+        eprintln!("error: {e}");
+        table.print();
+        std::process::exit(3);
+    }
+    table.print();
+    println!(
+        "\n(machine: {}, {} cores; total {:.0} s{})",
+        cpu_name(),
+        std::thread::available_parallelism().map_or(1, |n| n.get()),
+        clock.elapsed().as_secs_f64(),
+        if cfg.quick { ", --quick" } else { "" }
+    );
+}
+
+fn cpu_name() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("model name"))
+                .map(|l| l.trim_start_matches([' ', '\t', ':']).to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into())
+}
+
+fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
+    let reps = cfg.reps;
+    // ---- 1. the shaker scenarios
+    println!("== shaker scenarios (rtol, atol and solver of the files; output every 1 ms)");
+    let mut scen = Vec::new();
+    for (name, file) in [
+        ("step", "step.toml"),
+        ("sine", "sine.toml"),
+        ("full-circuit", "full-circuit.toml"),
+    ] {
+        let (sys, opts) = load_experiment(file)?;
+        let (t, r) = timed(reps, || simulate(&sys, &opts));
+        if let Some(e) = &r.error {
+            return Err(format!("{name}: {e}"));
+        }
+        table.add(
+            &format!("{name}: wall time ({}, rtol {:e})", opts.method, opts.rtol),
+            format!("{} ({} states)", ms(t), sys.n_states()),
+            "-",
+            "info",
+        );
+        table.add(
+            &format!("{name}: solver work"),
+            stats_text(&r.stats),
+            "-",
+            "info",
+        );
+        scen.push((name, sys, opts, t, r));
+    }
+
+    // ---- 2. the hand-written ODE through the same integrator
+    println!("== hand-written simplified shaker, same integrator (diffsol BDF via OdeSystem)");
+    for (k, (name, p)) in [("step", Params::step()), ("sine", Params::sine())]
+        .into_iter()
+        .enumerate()
+    {
+        let (_, _, opts, t_pb, r_pb) = &scen[k];
+        let ode = HandOde::new(p.clone());
+        let x0 = p.initial();
+        let (t, sol) = timed(reps, || solve(&ode, &x0, opts));
+        if let Some(e) = &sol.error {
+            return Err(format!("hand-written {name}: {e}"));
+        }
+        if k == 0 {
+            let jc = jacobian_check(&p, &sol.x);
+            println!("  analytic Jacobian vs central differences: max rel. difference {jc:.1e}");
+        }
+        let same = match (hand_final(&sol), sim_final(r_pb)) {
+            (Some(a), Some(b)) => diff_text(&a, &b),
+            _ => ("no final state".into(), false),
+        };
+        println!(
+            "  {name}: final state hand-written vs powerbond: {}",
+            same.0
+        );
+        let ratio = t_pb / t;
+        table.add(
+            &format!("{name}: powerbond / hand-written Rust (same BDF)"),
+            format!(
+                "{ratio:.2} ({} vs {}; hand: {})",
+                ms(*t_pb),
+                ms(t),
+                stats_text(&sol.stats)
+            ),
+            "<= 1.2",
+            pass(ratio <= 1.2),
+        );
+    }
+
+    // ---- 3. SUNDIALS CVODE on the same equations
+    println!("== SUNDIALS CVODE (bench/cvode/shaker_cvode.c)");
+    let cvode = root().join("target/bench/shaker_cvode");
+    for (k, name) in ["step", "sine"].into_iter().enumerate() {
+        let (_, _, opts, t_pb, r_pb) = &scen[k];
+        let n = if cfg.quick { 3 } else { 20 };
+        let res = run_external(
+            Command::new(&cvode)
+                .arg(name)
+                .arg(format!("{}", opts.t_end))
+                .arg(n.to_string()),
+        );
+        match res {
+            Ok(e) => {
+                let same = match (ext_final(&e), sim_final(r_pb)) {
+                    (Some(a), Some(b)) => diff_text(&a, &b),
+                    _ => ("no final state".into(), false),
+                };
+                println!(
+                    "  {name}: CVODE {} ({} steps, {} rhs, {} jac, {} LU setups; {}); final state vs powerbond: {}",
+                    ms(e.seconds),
+                    e.get("steps").unwrap_or("?"),
+                    e.get("rhs_evals").unwrap_or("?"),
+                    e.get("jac_evals").unwrap_or("?"),
+                    e.get("lu_setups").unwrap_or("?"),
+                    e.get("jacobian").unwrap_or("?"),
+                    same.0
+                );
+                let ratio = t_pb / e.seconds;
+                let verdict = if !same.1 {
+                    "FAIL (trajectories differ)"
+                } else if ratio <= 0.5 {
+                    "pass"
+                } else if ratio <= 1.0 {
+                    "FAIL (but < 1.0)"
+                } else {
+                    "FAIL"
+                };
+                table.add(
+                    &format!("{name}: powerbond / CVODE"),
+                    format!(
+                        "{ratio:.2} ({} vs {}; final-state diff {})",
+                        ms(*t_pb),
+                        ms(e.seconds),
+                        if same.1 {
+                            "within bounds"
+                        } else {
+                            "OUT of bounds"
+                        }
+                    ),
+                    "<= 0.5, never > 1.0",
+                    verdict,
+                );
+            }
+            Err(e) => table.add(
+                &format!("{name}: powerbond / CVODE"),
+                format!("not measured: {e}"),
+                "<= 0.5, never > 1.0",
+                "n/a",
+            ),
+        }
+    }
+
+    // ---- 4. scipy solve_ivp BDF
+    println!("== scipy solve_ivp BDF (bench/scipy/shaker_scipy.py)");
+    {
+        let (_, _, opts, t_pb, r_pb) = &scen[0];
+        let n = if cfg.quick { 1 } else { 3 };
+        let res = run_external(
+            Command::new("python3")
+                .arg(root().join("bench/scipy/shaker_scipy.py"))
+                .arg("step")
+                .arg(format!("{}", opts.t_end))
+                .arg(n.to_string()),
+        );
+        match res {
+            Ok(e) => {
+                let same = match (ext_final(&e), sim_final(r_pb)) {
+                    (Some(a), Some(b)) => diff_text(&a, &b),
+                    _ => ("no final state".into(), false),
+                };
+                println!(
+                    "  step: scipy {} ({} rhs, {} jac, {} LU); final state vs powerbond: {}",
+                    ms(e.seconds),
+                    e.get("rhs_evals").unwrap_or("?"),
+                    e.get("jac_evals").unwrap_or("?"),
+                    e.get("lu_setups").unwrap_or("?"),
+                    same.0
+                );
+                let speedup = e.seconds / t_pb;
+                table.add(
+                    "step: scipy BDF / powerbond",
+                    format!("{speedup:.0}x ({} vs {})", ms(e.seconds), ms(*t_pb)),
+                    ">= 100x",
+                    pass(speedup >= 100.0),
+                );
+            }
+            Err(e) => table.add(
+                "step: scipy BDF / powerbond",
+                format!("not measured: {e}"),
+                ">= 100x",
+                "n/a",
+            ),
+        }
+    }
+
+    // ---- 5. auto against every solver
+    println!("== --solver auto against each solver");
+    let limit = Duration::from_secs(if cfg.quick { 10 } else { 30 });
+    let sreps = if cfg.quick { 1 } else { 3 };
+    for (name, sys, opts, _, _) in &scen {
+        solver_sweep(name, sreps, limit, &sim_runner(sys), opts, table);
+    }
+    {
+        let ode = HandOde::new(Params::step());
+        let x0 = ode.p.initial();
+        let run = |o: &SolverOptions| {
+            let sol = solve(&ode, &x0, o);
+            (sol.error.map(|e| e.to_string()), sol.stats, sol.method)
+        };
+        solver_sweep("hand-written step", sreps, limit, &run, &scen[0].2, table);
+    }
+
+    // ---- 6. scaling with the hose segments
+    println!("== scaling: hose A in N segments (examples/shaker/hose_line.toml, step)");
+    // The same window for every N: the first 20 ms of the step, the valve saturated (the
+    // hardest part of the run; N = 1000 takes about a minute for it on a loaded 2-core
+    // machine).
+    let t_end = if cfg.quick { 0.005 } else { 0.02 };
+    let mut per_second = Vec::new();
+    for n in [1usize, 10, 100, 1000] {
+        let text = hose_line_text(n)?;
+        let sys = compile_text("hose_line.toml", &text, &[])?;
+        let opts = SolverOptions {
+            t_end,
+            wall_clock_limit: Some(Duration::from_secs(120)),
+            ..scen[0].2.clone()
+        };
+        let r = if n >= 100 || cfg.quick { 1 } else { 3 };
+        let (t, sol) = timed(r, || solve(&sys, sys.x0(), &opts));
+        let fail = sol.error.as_ref().map(|e| e.to_string());
+        println!(
+            "  N = {n}: {} states, {} for {t_end} s ({}){}",
+            sys.n_states(),
+            ms(t),
+            stats_text(&sol.stats),
+            fail.clone()
+                .map_or(String::new(), |e| format!(" FAILED: {e}"))
+        );
+        table.add(
+            &format!("hose N = {n}: time per simulated second ({})", opts.method),
+            match &fail {
+                None => format!("{} ({} states)", ms(t / t_end), sys.n_states()),
+                Some(e) => format!("failed: {e}"),
+            },
+            "-",
+            "info",
+        );
+        per_second.push(fail.is_none().then_some(t / t_end));
+    }
+    match (per_second[2], per_second[3]) {
+        (Some(a), Some(b)) => {
+            let r = b / a;
+            table.add(
+                "scaling: time(N=1000) / time(N=100)",
+                format!("{r:.1}"),
+                "<= 12",
+                pass(r <= 12.0),
+            );
+        }
+        _ => table.add(
+            "scaling: time(N=1000) / time(N=100)",
+            "a run failed".into(),
+            "<= 12",
+            "FAIL",
+        ),
+    }
+
+    // ---- 7. fixed step at 10 kHz
+    println!("== fixed step h = 1e-4 s on the simplified shaker (step, 1 s)");
+    {
+        let (_, sys, opts, _, _) = &scen[0];
+        for (label, scheme) in [
+            (
+                "linearly implicit Euler",
+                FixedScheme::LinearlyImplicitEuler,
+            ),
+            ("RK4", FixedScheme::Rk4),
+        ] {
+            let o = SolverOptions {
+                method: Method::FixedStep { scheme, h: 1e-4 },
+                ..opts.clone()
+            };
+            let (t, sol) = timed(reps, || solve(sys, sys.x0(), &o));
+            let steps = sol.stats.steps.max(1);
+            let us = t / steps as f64 * 1e6;
+            match &sol.error {
+                None => table.add(
+                    &format!("fixed step 10 kHz ({label}): time per step"),
+                    format!("{us:.2} µs ({steps} steps)"),
+                    "<= 5 µs",
+                    pass(us <= 5.0),
+                ),
+                Some(e) => table.add(
+                    &format!("fixed step 10 kHz ({label}): time per step"),
+                    format!("failed: {e}"),
+                    "<= 5 µs",
+                    "FAIL",
+                ),
+            }
+        }
+    }
+
+    // ---- 8. compilation, file -> ready System
+    println!("== model compilation (read file, validate, causality, equations, Jacobian)");
+    {
+        let path = shaker_dir().join("full_circuit.toml");
+        let (t, sys) = timed(if cfg.quick { 3 } else { 21 }, || {
+            let text = std::fs::read_to_string(&path).map_err(|e| e.to_string())?;
+            compile_text("full_circuit.toml", &text, &[])
+        });
+        let sys = sys?;
+        table.add(
+            "compile full_circuit.toml",
+            format!("{} ({} states)", ms(t), sys.n_states()),
+            "<= 10 ms",
+            pass(t <= 10e-3),
+        );
+        let text = hose_line_text(1000)?;
+        let (t, sys) = timed(if cfg.quick { 1 } else { 3 }, || {
+            compile_text("hose_line.toml", &text, &[])
+        });
+        let sys = sys?;
+        table.add(
+            "compile hose_line.toml, N = 1000",
+            format!("{} ({} states)", ms(t), sys.n_states()),
+            "<= 200 ms",
+            pass(t <= 0.2),
+        );
+    }
+
+    // ---- 9. peak memory of a 10 s run
+    println!("== peak memory: 10 s step run, 1 ms output, in a child process");
+    {
+        let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+        let out = Command::new(&exe)
+            .arg("--child-peak-memory")
+            .output()
+            .map_err(|e| format!("cannot start {}: {e}", exe.display()))?;
+        let text = String::from_utf8_lossy(&out.stdout);
+        let kb: Option<f64> = text
+            .lines()
+            .find_map(|l| l.strip_prefix("vmhwm_kb "))
+            .and_then(|v| v.trim().parse().ok());
+        match (out.status.success(), kb) {
+            (true, Some(kb)) => {
+                let mb = kb / 1024.0;
+                table.add(
+                    "peak memory (VmHWM), 10 s step, 1 ms output",
+                    format!("{mb:.1} MB"),
+                    "<= 50 MB",
+                    pass(mb <= 50.0),
+                );
+            }
+            _ => table.add(
+                "peak memory (VmHWM), 10 s step, 1 ms output",
+                format!(
+                    "not measured: {}",
+                    String::from_utf8_lossy(&out.stderr).trim()
+                ),
+                "<= 50 MB",
+                "FAIL",
+            ),
+        }
+    }
+    Ok(())
+}
