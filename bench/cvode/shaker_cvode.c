@@ -8,7 +8,8 @@
  *
  * Integrates from 0 to T_END with rtol 1e-6, atol 1e-9 (the shaker files' tolerances),
  * output every 1 ms by CVODE's interpolation (CV_NORMAL), REPS times in this process; the
- * reported time is the median over the repetitions of one whole solve (create, solve,
+ * reported time is the median (process CPU time; the wall-clock median is printed too)
+ * over the repetitions of one whole solve (create, solve,
  * store the states at each output instant, free), so process start and library loading
  * are excluded. Prints `key value` lines: median_seconds, the solver statistics and the
  * final state, which the benchmark compares with powerbond's.
@@ -229,9 +230,10 @@ typedef struct {
     double final[N];
 } Run;
 
-static double now(void) {
+/* process CPU time, as the benchmark measures powerbond (wall: CLOCK_MONOTONIC) */
+static double now_clock(clockid_t id) {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(id, &ts);
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
@@ -310,20 +312,25 @@ int main(int argc, char **argv) {
     long n_out = (long)floor(t_end / 1e-3 + 0.5) + 1;
     double *store = malloc(sizeof(double) * N * n_out);
     double *times = malloc(sizeof(double) * reps);
-    if (!store || !times) return 1;
+    double *walls = malloc(sizeof(double) * reps);
+    if (!store || !times || !walls) return 1;
     Run run;
     for (int r = 0; r < reps; r++) {
-        double t0 = now();
+        double c0 = now_clock(CLOCK_PROCESS_CPUTIME_ID), w0 = now_clock(CLOCK_MONOTONIC);
         solve_once(&p, t_end, dq, store, n_out, &run);
-        times[r] = now() - t0;
+        times[r] = now_clock(CLOCK_PROCESS_CPUTIME_ID) - c0;
+        walls[r] = now_clock(CLOCK_MONOTONIC) - w0;
     }
     qsort(times, reps, sizeof(double), cmp);
+    qsort(walls, reps, sizeof(double), cmp);
     printf("scenario %s\n", argv[1]);
     printf("jacobian %s\n", dq ? "difference-quotient" : "analytic");
     printf("linear_solver dense\n");
     printf("reps %d\n", reps);
     printf("median_seconds %.9g\n", times[reps / 2]);
+    printf("clock process-cpu\n");
     printf("min_seconds %.9g\n", times[0]);
+    printf("median_wall_seconds %.9g\n", walls[reps / 2]);
     printf("steps %ld\n", run.steps);
     printf("rhs_evals %ld\n", run.rhs + run.rhs_ls);
     printf("jac_evals %ld\n", run.jac);
@@ -338,5 +345,6 @@ int main(int argc, char **argv) {
     printf("final_xv %.17g\n", run.final[XV]);
     free(store);
     free(times);
+    free(walls);
     return 0;
 }

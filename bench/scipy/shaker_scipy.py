@@ -7,7 +7,8 @@ usage: shaker_scipy.py step|sine T_END REPS
 
 rtol 1e-6, atol 1e-9 (the shaker files' tolerances), output every 1 ms (t_eval, from
 solve_ivp's dense output). The reported time is the median over REPS solves in this
-process (interpreter start and imports excluded). Prints `key value` lines like the CVODE
+process of its CPU time (the wall-clock median is printed too; interpreter start and
+imports excluded). Prints `key value` lines like the CVODE
 harness: median_seconds, solver statistics, the final state.
 """
 import math
@@ -199,22 +200,26 @@ def main():
     p = Params(sys.argv[1] == "sine")
     n_out = int(round(t_end / 1e-3)) + 1
     t_eval = np.minimum(np.arange(n_out) * 1e-3, t_end)
-    times = []
+    times, walls = [], []
     sol = None
     for _ in range(max(reps, 1)):
-        t0 = time.perf_counter()
+        c0, w0 = time.process_time(), time.perf_counter()
         sol = solve_ivp(p.rhs, (0.0, t_end), p.initial(), method="BDF", jac=p.jac,
                         rtol=1e-6, atol=1e-9, t_eval=t_eval)
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - c0)
+        walls.append(time.perf_counter() - w0)
         if not sol.success:
             print(f"solve_ivp failed: {sol.message}", file=sys.stderr)
             return 3
     times.sort()
+    walls.sort()
     y = sol.y[:, -1]
     print(f"scenario {sys.argv[1]}")
     print("jacobian analytic")
     print(f"reps {len(times)}")
+    print("clock process-cpu")
     print(f"median_seconds {times[len(times) // 2]:.9g}")
+    print(f"median_wall_seconds {walls[len(walls) // 2]:.9g}")
     print(f"rhs_evals {sol.nfev}")
     print(f"jac_evals {sol.njev}")
     print(f"lu_setups {sol.nlu}")

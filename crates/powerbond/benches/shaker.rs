@@ -102,19 +102,69 @@ fn pass(ok: bool) -> &'static str {
     }
 }
 
-/// Median wall time (s) of `reps` calls of `f`, and the last result.
+/// CPU time (s) of this process so far, summed over its threads from
+/// `/proc/self/task/*/schedstat` (nanoseconds on the CPU; Linux). `None` elsewhere.
+fn cpu_now() -> Option<f64> {
+    let mut ns: u64 = 0;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        let path = task.ok()?.path().join("schedstat");
+        let text = std::fs::read_to_string(path).ok()?;
+        ns += text.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(ns as f64 * 1e-9)
+}
+
+/// The clock the figures use: process CPU time where the OS gives it (the machines this
+/// runs on are shared, and CPU time does not count the time other processes hold the
+/// cores), wall time otherwise.
+fn clock_name() -> &'static str {
+    if cpu_now().is_some() {
+        "process CPU time"
+    } else {
+        "wall time"
+    }
+}
+
+/// Shortest batch of calls timed as one sample (s of wall time): the CPU clock read from
+/// `/proc` advances in scheduler ticks (4 ms here), so a short run is repeated in a batch
+/// and the batch's time divided by its length.
+const MIN_BATCH: f64 = 0.3;
+
+/// Median time per call (s, see [`clock_name`]) over `reps` samples of `f`, and the last
+/// result.
 fn timed<R>(reps: usize, mut f: impl FnMut() -> R) -> (f64, R) {
+    let c0 = cpu_now();
+    let t0 = Instant::now();
+    let mut last = f();
+    let first_wall = t0.elapsed().as_secs_f64();
+    let first = match (c0, cpu_now()) {
+        (Some(a), Some(b)) => b - a,
+        _ => first_wall,
+    };
+    let batch = if c0.is_some() {
+        ((MIN_BATCH / first_wall.max(1e-7)).ceil() as usize).clamp(1, 100_000)
+    } else {
+        1
+    };
+    if batch == 1 && reps <= 1 {
+        return (first, last);
+    }
     let mut times = Vec::with_capacity(reps.max(1));
-    let mut last = None;
     for _ in 0..reps.max(1) {
+        let c0 = cpu_now();
         let t0 = Instant::now();
-        let r = f();
-        times.push(t0.elapsed().as_secs_f64());
-        last = Some(r);
+        for _ in 0..batch {
+            last = f();
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        let t = match (c0, cpu_now()) {
+            (Some(a), Some(b)) => b - a,
+            _ => wall,
+        };
+        times.push(t / batch as f64);
     }
     times.sort_by(f64::total_cmp);
-    let r = last.unwrap_or_else(|| unreachable!("at least one repetition"));
-    (times[times.len() / 2], r)
+    (times[times.len() / 2], last)
 }
 
 fn ms(s: f64) -> String {
@@ -226,10 +276,12 @@ impl OdeSystem for HandOde {
     }
 }
 
-/// Largest relative difference between the analytic Jacobian and central differences
-/// along a few states of a trajectory (a check of the transcription).
-fn jacobian_check(p: &Params, states: &[Vec<f64>]) -> f64 {
-    let mut worst: f64 = 0.0;
+/// Largest relative difference between the analytic Jacobian and forward differences
+/// along a few states of a trajectory (a check of the transcription). Forward, because
+/// the analytic Jacobian is one-sided at the kinks (the valve at `x_v = 0`, where the
+/// trajectory starts).
+fn jacobian_check(p: &Params, states: &[Vec<f64>]) -> (f64, String) {
+    let mut worst: (f64, String) = (0.0, String::new());
     let pat = shaker_ode::jacobian_pattern();
     for (k, x) in states.iter().enumerate().step_by(states.len().max(10) / 10) {
         let t = k as f64 * 1e-3 + 1e-4;
@@ -237,18 +289,25 @@ fn jacobian_check(p: &Params, states: &[Vec<f64>]) -> f64 {
         let j = p.jacobian(t, &s);
         for c in 0..N {
             let h = 1e-7 * s[c].abs().max(1e-6);
-            let (mut sp, mut sm) = (s, s);
+            let mut sp = s;
             sp[c] += h;
-            sm[c] -= h;
-            let (fp, fm) = (p.rhs(t, &sp), p.rhs(t, &sm));
+            let (fp, f0) = (p.rhs(t, &sp), p.rhs(t, &s));
             for r in 0..N {
-                let fd = (fp[r] - fm[r]) / (2.0 * h);
+                let fd = (fp[r] - f0[r]) / h;
                 let scale = fd.abs().max(j[r][c].abs()).max(1e-3);
                 let d = (fd - j[r][c]).abs() / scale;
                 if d > 1e-8 && !pat.contains(&(r, c)) {
-                    return f64::INFINITY; // an entry outside the pattern
+                    return (f64::INFINITY, format!("({r}, {c}) outside the pattern"));
                 }
-                worst = worst.max(d);
+                if d > worst.0 {
+                    worst = (
+                        d,
+                        format!(
+                            "at ({r}, {c}), t = {t}: analytic {:e}, differences {fd:e}",
+                            j[r][c]
+                        ),
+                    );
+                }
             }
         }
     }
@@ -365,12 +424,10 @@ fn solver_sweep(
             ..base.clone()
         };
         // one run first: a failing or very slow solver is not repeated
-        let t0 = Instant::now();
-        let (err, stats, used) = run(&opts);
-        let first = t0.elapsed().as_secs_f64();
+        let (first, (err, stats, used)) = timed(1, || run(&opts));
         let t = if err.is_some() {
             None
-        } else if first > 2.0 || reps <= 1 {
+        } else if first > 2.0 {
             Some(first)
         } else {
             Some(timed(reps, || run(&opts)).0)
@@ -478,6 +535,11 @@ fn main() {
         reps: if quick { 1 } else { 5 },
     };
     let clock = Instant::now();
+    println!(
+        "times: {}, median of {} runs (--quick: 1); see docs/performance.md",
+        clock_name(),
+        cfg.reps
+    );
     let mut table = Table::default();
     if let Err(e) = run_all(&cfg, &mut table) {
         eprintln!("error: {e}");
@@ -486,7 +548,8 @@ fn main() {
     }
     table.print();
     println!(
-        "\n(machine: {}, {} cores; total {:.0} s{})",
+        "\n(times: {}; machine: {}, {} cores; total {:.0} s wall{})",
+        clock_name(),
         cpu_name(),
         std::thread::available_parallelism().map_or(1, |n| n.get()),
         clock.elapsed().as_secs_f64(),
@@ -521,7 +584,7 @@ fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
             return Err(format!("{name}: {e}"));
         }
         table.add(
-            &format!("{name}: wall time ({}, rtol {:e})", opts.method, opts.rtol),
+            &format!("{name}: time ({}, rtol {:e})", opts.method, opts.rtol),
             format!("{} ({} states)", ms(t), sys.n_states()),
             "-",
             "info",
@@ -549,8 +612,10 @@ fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
             return Err(format!("hand-written {name}: {e}"));
         }
         if k == 0 {
-            let jc = jacobian_check(&p, &sol.x);
-            println!("  analytic Jacobian vs central differences: max rel. difference {jc:.1e}");
+            let (jc, at) = jacobian_check(&p, &sol.x);
+            println!(
+                "  analytic Jacobian vs forward differences: max rel. difference {jc:.1e} {at}"
+            );
         }
         let same = match (hand_final(&sol), sim_final(r_pb)) {
             (Some(a), Some(b)) => diff_text(&a, &b),
@@ -732,10 +797,24 @@ fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
             "-",
             "info",
         );
-        per_second.push(fail.is_none().then_some(t / t_end));
+        per_second.push(
+            fail.is_none()
+                .then_some((t / t_end, t / sol.stats.steps.max(1) as f64)),
+        );
     }
     match (per_second[2], per_second[3]) {
-        (Some(a), Some(b)) => {
+        (Some((a, step_a)), Some((b, step_b))) => {
+            table.add(
+                "scaling, per step: (time/step)(N=1000) / (time/step)(N=100)",
+                format!(
+                    "{:.1} ({} vs {} per step)",
+                    step_b / step_a,
+                    ms(step_b),
+                    ms(step_a)
+                ),
+                "-",
+                "info",
+            );
             let r = b / a;
             table.add(
                 "scaling: time(N=1000) / time(N=100)",
@@ -791,7 +870,7 @@ fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
     println!("== model compilation (read file, validate, causality, equations, Jacobian)");
     {
         let path = shaker_dir().join("full_circuit.toml");
-        let (t, sys) = timed(if cfg.quick { 3 } else { 21 }, || {
+        let (t, sys) = timed(if cfg.quick { 1 } else { 5 }, || {
             let text = std::fs::read_to_string(&path).map_err(|e| e.to_string())?;
             compile_text("full_circuit.toml", &text, &[])
         });
