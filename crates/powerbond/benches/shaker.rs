@@ -579,13 +579,21 @@ fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
         ("full-circuit", "full-circuit.toml"),
     ] {
         let (sys, opts) = load_experiment(file)?;
-        let (t, r) = timed(reps, || simulate(&sys, &opts));
+        let (t_sim, r) = timed(reps, || simulate(&sys, &opts));
         if let Some(e) = &r.error {
             return Err(format!("{name}: {e}"));
         }
+        // the solve alone (states on the output grid), as the hand-written, CVODE and
+        // scipy runs are timed; the ratios below use it
+        let (t, _) = timed(reps, || solve(&sys, sys.x0(), &opts));
         table.add(
             &format!("{name}: time ({}, rtol {:e})", opts.method, opts.rtol),
-            format!("{} ({} states)", ms(t), sys.n_states()),
+            format!(
+                "{} solve, {} with the output columns ({} states)",
+                ms(t),
+                ms(t_sim),
+                sys.n_states()
+            ),
             "-",
             "info",
         );
