@@ -406,12 +406,15 @@ const SOLVERS: [(&str, Method); 5] = [
     ("tsit45", Method::Explicit),
 ];
 
+/// What one run of a benchmark gives the solver sweep: its error, its work, the method used.
+type RunOutcome = (Option<String>, SolverStats, Method);
+
 /// Median time of each solver on one benchmark (None: failed or over the time limit).
 fn solver_sweep(
     name: &str,
     reps: usize,
     limit: Duration,
-    run: &dyn Fn(&SolverOptions) -> (Option<String>, SolverStats, Method),
+    run: &dyn Fn(&SolverOptions) -> RunOutcome,
     base: &SolverOptions,
     table: &mut Table,
 ) {
@@ -468,9 +471,7 @@ fn solver_sweep(
     }
 }
 
-fn sim_runner(
-    sys: &System,
-) -> impl Fn(&SolverOptions) -> (Option<String>, SolverStats, Method) + '_ {
+fn sim_runner(sys: &System) -> impl Fn(&SolverOptions) -> RunOutcome + '_ {
     move |o: &SolverOptions| {
         let sol = solve(sys, sys.x0(), o);
         (sol.error.map(|e| e.to_string()), sol.stats, sol.method)
