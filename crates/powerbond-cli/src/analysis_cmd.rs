@@ -63,6 +63,16 @@ pub struct OperatingPointArgs {
     /// Override a parameter: NAME=VALUE, the value with an optional unit ("R=2 kOhm").
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
+    /// With `--at steady`: a state the Newton search leaves at its initial value and whose
+    /// derivative need not vanish (an integrator that feeds nothing back, e.g. a
+    /// controller's integral with K_i = 0). Repeat for several.
+    #[arg(long = "hold", value_name = "STATE")]
+    pub hold: Vec<String>,
+    /// With `--at steady`: start the Newton search from the state of a simulation of T s
+    /// (the model's [simulation] settings) instead of the initial state, for models whose
+    /// initial state is too far from equilibrium (or on a non-smooth point) for Newton.
+    #[arg(long, value_name = "T")]
+    pub settle: Option<f64>,
 }
 
 /// Output format of `linearize`.
@@ -109,6 +119,17 @@ pub struct BodeArgs {
     /// The output y (a name from the model's [outputs]).
     #[arg(long, value_name = "Y")]
     pub output: String,
+    /// An input (source or signal) that carries the time derivative of --input, e.g. a
+    /// reference's velocity signal; a second --rate the second derivative. The response is
+    /// then that of the input with its derivatives (e.g. including velocity feedforward).
+    #[arg(long = "rate", value_name = "U_DOT")]
+    pub rates: Vec<String>,
+    /// Show the loop transfer function L(s) of the feedback loop broken at the signal
+    /// --input (additive input on a signal inside the loop; --output must be that signal's
+    /// value), negative feedback: L = 1/S - 1 with S the response input -> output. The
+    /// margins printed are then the loop's margins.
+    #[arg(long = "loop")]
+    pub loop_: bool,
     /// Lowest frequency (Hz).
     #[arg(long, default_value_t = 1.0)]
     pub f_min: f64,
@@ -190,13 +211,7 @@ fn prepare(
             inputs: inputs.to_vec(),
         },
     )
-    .map_err(|e| {
-        let mut msg = format!("{}: {e}", model_place(&model));
-        if matches!(e, powerbond::compile::CompileError::UnknownInput { .. }) {
-            msg.push_str(&format!("; parameters: {}", param_list(&model)));
-        }
-        bad_input(anyhow!(msg))
-    })?;
+    .map_err(|e| bad_input(anyhow!("{}: {e}", model_place(&model))))?;
     // Check the outputs before a possibly long search for the operating point.
     let known = sys.output_names();
     for o in outputs {
@@ -208,6 +223,24 @@ fn prepare(
         }
     }
     let t0 = model.sim.t_start;
+    if !op.hold.is_empty() && op.at != At::Steady {
+        return Err(bad_input(anyhow!(
+            "--hold {}: holding states applies to the steady-state search (--at steady)",
+            op.hold.join(", ")
+        )));
+    }
+    if op.settle.is_some() && op.at != At::Steady {
+        return Err(bad_input(anyhow!(
+            "--settle applies to the steady-state search (--at steady)"
+        )));
+    }
+    if let Some(ts) = op.settle {
+        if !(ts.is_finite() && ts > 0.0) {
+            return Err(bad_input(anyhow!(
+                "--settle {ts}: must be a positive time in s"
+            )));
+        }
+    }
     let (t, x, what, notes) = match op.at {
         At::Initial => (
             t0,
@@ -216,15 +249,36 @@ fn prepare(
             vec![],
         ),
         At::Steady => {
+            let guess = match op.settle {
+                Some(ts) => {
+                    let opts = solver_options(&model)?;
+                    let mut x =
+                        analysis::state_at(&sys, opts.t0 + ts, &opts).map_err(analysis_failure)?;
+                    for h in &op.hold {
+                        if let Some(i) = sys.state_names().iter().position(|s| s == h) {
+                            x[i] = sys.x0()[i];
+                        }
+                    }
+                    x
+                }
+                None => sys.x0().to_vec(),
+            };
             let ss = analysis::steady_state_with(
                 &sys,
-                sys.x0(),
+                &guess,
                 t0,
-                &analysis::SteadyStateOptions::default(),
+                &analysis::SteadyStateOptions {
+                    hold: op.hold.clone(),
+                    ..Default::default()
+                },
             )
             .map_err(analysis_failure)?;
+            let from = match op.settle {
+                Some(ts) => format!("the state simulated at t = {} s", fmt_num(t0 + ts)),
+                None => "the initial state".to_string(),
+            };
             let mut notes = vec![format!(
-                "steady state found by Newton from the initial state in {}, largest |dx/dt| {}",
+                "steady state found by Newton from {from} in {}, largest |dx/dt| {}",
                 plural(ss.iterations, "iteration"),
                 fmt_num(ss.residual)
             )];
@@ -232,6 +286,12 @@ fn prepare(
                 notes.push(format!(
                     "warning: the equations leave {} undetermined; they keep their initial values",
                     ss.undetermined.join(", ")
+                ));
+            }
+            if !op.hold.is_empty() {
+                notes.push(format!(
+                    "held at their initial values (their derivative is not zero): {}",
+                    op.hold.join(", ")
                 ));
             }
             (t0, ss.x, "a steady state".to_string(), notes)
@@ -261,19 +321,6 @@ fn prepare(
         what,
         notes,
     })
-}
-
-fn param_list(model: &Model) -> String {
-    const MAX: usize = 40;
-    let names: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
-    if names.is_empty() {
-        return "none".into();
-    }
-    if names.len() > MAX {
-        format!("{}, ... ({} in all)", names[..MAX].join(", "), names.len())
-    } else {
-        names.join(", ")
-    }
 }
 
 /// Solver options from the model's [simulation] section.
@@ -587,11 +634,28 @@ pub fn bode(a: BodeArgs) -> Result<(), Failure> {
             a.points
         )));
     }
-    let inputs = vec![a.input.clone()];
+    let mut inputs = vec![a.input.clone()];
+    inputs.extend(a.rates.iter().cloned());
     let p = prepare(&a.op, &inputs, &[a.output.as_str()])?;
     let lm =
         analysis::linearize(&p.sys, p.t, &p.x, &[a.output.as_str()]).map_err(analysis_failure)?;
-    let fr = analysis::bode(&lm, &a.input, &a.output, a.f_min, a.f_max, a.points)
+    let lm = if a.rates.is_empty() {
+        lm
+    } else {
+        let r: Vec<&str> = a.rates.iter().map(String::as_str).collect();
+        lm.with_rates(&a.input, &r).map_err(analysis_failure)?
+    };
+    let closed_loop = lm.clone();
+    let (lm, output) = if a.loop_ {
+        (
+            lm.loop_transfer(&a.input, &a.output)
+                .map_err(analysis_failure)?,
+            "L".to_string(),
+        )
+    } else {
+        (lm, a.output.clone())
+    };
+    let fr = analysis::bode(&lm, &a.input, &output, a.f_min, a.f_max, a.points)
         .map_err(analysis_failure)?;
     write_file(&a.out, &fr.to_csv())?;
 
@@ -601,10 +665,23 @@ pub fn bode(a: BodeArgs) -> Result<(), Failure> {
     let mg = fr.margins().map_err(analysis_failure)?;
     let range = format!("{} and {} Hz", fmt_num(a.f_min), fmt_num(a.f_max));
 
+    let what = if a.loop_ {
+        format!(
+            "loop transfer function L (loop broken at {}, L = 1/S - 1, S = {} -> {})",
+            a.input, a.input, a.output
+        )
+    } else if a.rates.is_empty() {
+        format!("frequency response {} -> {}", a.input, a.output)
+    } else {
+        format!(
+            "frequency response {} (with its derivatives {}) -> {}",
+            a.input,
+            a.rates.join(", "),
+            a.output
+        )
+    };
     let mut s = format!(
-        "frequency response {} -> {} of {} about {} (t = {} s)\n",
-        a.input,
-        a.output,
+        "{what} of {} about {} (t = {} s)\n",
         p.model.name,
         p.what,
         fmt_num(p.t)
@@ -622,7 +699,7 @@ pub fn bode(a: BodeArgs) -> Result<(), Failure> {
     );
     let g0 = fr.low_frequency_gain();
     let g0_db = 20.0 * g0.log10();
-    match analysis::dc_gain(&lm, &a.input, &a.output).map_err(analysis_failure)? {
+    match analysis::dc_gain(&lm, &a.input, &output).map_err(analysis_failure)? {
         Some(g) => {
             let _ = writeln!(
                 s,
@@ -690,8 +767,15 @@ pub fn bode(a: BodeArgs) -> Result<(), Failure> {
             "  phase margin:       infinite on the grid (|H| does not cross 0 dB between {range})"
         ),
     };
-    s.push_str(&poles_text(&lm)?);
-    match analysis::zeros(&lm, &a.input, &a.output) {
+    if a.loop_ {
+        s.push_str("open-loop ");
+        s.push_str(&poles_text(&lm)?);
+        s.push_str("closed-loop ");
+        s.push_str(&poles_text(&closed_loop)?);
+    } else {
+        s.push_str(&poles_text(&lm)?);
+    }
+    match analysis::zeros(&lm, &a.input, &output) {
         Ok(z) if z.is_empty() => s.push_str("zeros: none (finite)\n"),
         Ok(z) => {
             let v: Vec<String> = z
@@ -730,7 +814,7 @@ pub fn bode(a: BodeArgs) -> Result<(), Failure> {
         }
         let m: Vec<(f64, &str)> = markers.iter().map(|(f, l)| (*f, l.as_str())).collect();
         let fig = plot::bode(
-            &format!("{}: {} -> {}", p.model.name, a.input, a.output),
+            &format!("{}: {} -> {}", p.model.name, a.input, output),
             &fr.frequency_hz,
             &fr.magnitude_db,
             &fr.phase_deg,

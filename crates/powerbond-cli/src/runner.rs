@@ -25,7 +25,8 @@ pub static SHAKER_FILES: &[(&str, &str)] = &[
     ),
 ];
 
-/// The shaker experiments in the order of spec section 8.
+/// The shaker experiments in the order of spec section 8, then the position loop's open
+/// and closed frequency responses (docs/analysis.md).
 pub static SHAKER_EXPERIMENTS: &[(&str, &str)] = &[
     (
         "valve-bode.toml",
@@ -50,6 +51,14 @@ pub static SHAKER_EXPERIMENTS: &[(&str, &str)] = &[
     (
         "full-circuit.toml",
         include_str!("../../../examples/shaker/full-circuit.toml"),
+    ),
+    (
+        "position-loop-open.toml",
+        include_str!("../../../examples/shaker/position-loop-open.toml"),
+    ),
+    (
+        "position-loop-closed.toml",
+        include_str!("../../../examples/shaker/position-loop-closed.toml"),
     ),
 ];
 

@@ -41,10 +41,20 @@ impl Siso {
                 "the linear model's matrices do not match its state, input and output names".into(),
             ));
         }
+        let b: Vec<f64> = lm.b.iter().map(|r| r[i]).collect();
+        let c = &lm.c[o];
+        // Keep the states that the input reaches and the output sees, through exactly
+        // non-zero entries: the others do not take part in H(s) (an exact reduction), and
+        // leaving them out keeps sI - A regular at their poles (e.g. H(0) with an
+        // integrator that feeds nothing back).
+        let keep = coupled_states(&lm.a, &b, c);
         Ok(Siso {
-            a: lm.a.clone(),
-            b: lm.b.iter().map(|r| r[i]).collect(),
-            c: lm.c[o].clone(),
+            a: keep
+                .iter()
+                .map(|&r| keep.iter().map(|&k| lm.a[r][k]).collect())
+                .collect(),
+            b: keep.iter().map(|&r| b[r]).collect(),
+            c: keep.iter().map(|&k| c[k]).collect(),
             d: lm.d[o][i],
             input: input.to_string(),
             output: output.to_string(),
@@ -79,6 +89,30 @@ impl Siso {
             }
         })
     }
+}
+
+/// The states (sorted) that are reachable from the input column `b` and observed by the
+/// output row `c` along exactly non-zero entries of `a` (`a[i][j] != 0`: state `j` drives
+/// the derivative of state `i`).
+fn coupled_states(a: &[Vec<f64>], b: &[f64], c: &[f64]) -> Vec<usize> {
+    let n = b.len();
+    let closure = |start: Vec<bool>, forward: bool| -> Vec<bool> {
+        let mut set = start;
+        let mut stack: Vec<usize> = (0..n).filter(|&k| set[k]).collect();
+        while let Some(j) = stack.pop() {
+            for k in 0..n {
+                let entry = if forward { a[k][j] } else { a[j][k] };
+                if !set[k] && entry != 0.0 {
+                    set[k] = true;
+                    stack.push(k);
+                }
+            }
+        }
+        set
+    };
+    let reached = closure(b.iter().map(|v| *v != 0.0).collect(), true);
+    let seen = closure(c.iter().map(|v| *v != 0.0).collect(), false);
+    (0..n).filter(|&k| reached[k] && seen[k]).collect()
 }
 
 /// `H(j 2 pi f)` from `input` to `output` of `lm` at one frequency `frequency_hz` (Hz).
@@ -468,12 +502,57 @@ pub fn poles(lm: &LinearModel) -> Result<Vec<Complex64>, AnalysisError> {
     if n == 0 {
         return Ok(vec![]);
     }
-    let a = Mat::<f64>::from_fn(n, n, |i, j| lm.a[i][j]);
+    let a = balanced(&lm.a);
+    let a = Mat::<f64>::from_fn(n, n, |i, j| a[i][j]);
     let mut p = a
         .eigenvalues()
         .map_err(|_| AnalysisError::Eigen("the eigenvalue iteration of A".into()))?;
     sort_complex(&mut p);
     Ok(p)
+}
+
+/// `D^-1 A D` with a diagonal `D` of powers of 2 that makes each row and column of
+/// similar size (Parlett and Reinsch): the eigenvalues are unchanged, but computed far more
+/// accurately for models that mix scales (pressures in Pa next to positions in m give
+/// entries from 1e-5 to 1e10; unbalanced, a pole of such a model can be off by 1 %).
+fn balanced(a: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let n = a.len();
+    let mut a = a.to_vec();
+    for _ in 0..200 {
+        let mut converged = true;
+        for i in 0..n {
+            let mut c: f64 = (0..n).filter(|&j| j != i).map(|j| a[j][i].abs()).sum();
+            let mut r: f64 = (0..n).filter(|&j| j != i).map(|j| a[i][j].abs()).sum();
+            if c == 0.0 || r == 0.0 || !c.is_finite() || !r.is_finite() {
+                continue;
+            }
+            let s = c + r;
+            let mut f = 1.0;
+            while c < r / 2.0 {
+                c *= 2.0;
+                r /= 2.0;
+                f *= 2.0;
+            }
+            while c >= r * 2.0 {
+                c /= 2.0;
+                r *= 2.0;
+                f /= 2.0;
+            }
+            if c + r < 0.95 * s {
+                converged = false;
+                for row in a.iter_mut() {
+                    row[i] *= f;
+                }
+                for v in a[i].iter_mut() {
+                    *v /= f;
+                }
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+    a
 }
 
 fn sort_complex(p: &mut [Complex64]) {
@@ -523,10 +602,14 @@ pub fn modes(lm: &LinearModel) -> Result<Vec<Mode>, AnalysisError> {
     Ok(out)
 }
 
-/// The finite transmission zeros (rad/s) from `input` to `output`: the finite generalized
-/// eigenvalues of the Rosenbrock pencil `([A B; C D], [I 0; 0 0])` by QZ. Eigenvalues with
-/// |z| > 1e8 (1 + ||[A B; C D]||) count as infinite; 0/0 pairs (a pole cancelled by a zero:
-/// an uncontrollable or unobservable mode) are left out.
+/// The finite zeros (rad/s) of the transfer function from `input` to `output`: the finite
+/// generalized eigenvalues of the Rosenbrock pencil `([A B; C D], [I 0; 0 0])` by QZ, on
+/// the states the input reaches and the output sees (see [`response_at`]'s reduction).
+/// Eigenvalues with |z| > 1e8 (1 + ||[A B; C D]||) count as infinite. A zero that cancels a
+/// pole because that mode is uncontrollable or unobservable (a decoupling zero, found by
+/// the rank tests `sigma_min([A - zI, B])`, `sigma_min([A - zI; C])` <= 1e-8 (1 + ||[A B; C D]||))
+/// is left out, so what remains are the zeros of the transfer function. Two modes with
+/// the same pole of which only one is decoupled are beyond this test (the zero is dropped).
 pub fn zeros(lm: &LinearModel, input: &str, output: &str) -> Result<Vec<Complex64>, AnalysisError> {
     let s = Siso::new(lm, input, output)?;
     let n = s.b.len();
@@ -563,9 +646,44 @@ pub fn zeros(lm: &LinearModel, input: &str, output: &str) -> Result<Vec<Complex6
             } else {
                 v
             };
-            z.push(v);
+            if !decoupling(&s, v, 1e-8 * (1.0 + norm))? {
+                z.push(v);
+            }
         }
     }
     sort_complex(&mut z);
     Ok(z)
+}
+
+/// True when `z` is an input- or output-decoupling zero of `s`: `[A - zI, B]` or
+/// `[A - zI; C]` loses rank (smallest singular value at most `tol`).
+fn decoupling(s: &Siso, z: Complex64, tol: f64) -> Result<bool, AnalysisError> {
+    let n = s.b.len();
+    let azi = |i: usize, j: usize| {
+        let d = if i == j { z } else { Complex64::new(0.0, 0.0) };
+        Complex64::new(s.a[i][j], 0.0) - d
+    };
+    let input = Mat::<Complex64>::from_fn(n, n + 1, |i, j| {
+        if j < n {
+            azi(i, j)
+        } else {
+            Complex64::new(s.b[i], 0.0)
+        }
+    });
+    let output = Mat::<Complex64>::from_fn(n + 1, n, |i, j| {
+        if i < n {
+            azi(i, j)
+        } else {
+            Complex64::new(s.c[j], 0.0)
+        }
+    });
+    for m in [input, output] {
+        let sv = m
+            .singular_values()
+            .map_err(|_| AnalysisError::Eigen("the SVD of a rank test of a zero".into()))?;
+        if sv.last().is_some_and(|v| *v <= tol) {
+            return Ok(true);
+        }
+    }
+    Ok(false)
 }

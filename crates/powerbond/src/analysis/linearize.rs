@@ -176,6 +176,12 @@ pub fn linearize(
     })
 }
 
+fn improper(output: &str, rate: &str, order: usize) -> AnalysisError {
+    AnalysisError::InvalidArgument(format!(
+        "the output '{output}' depends on the rate input '{rate}' (derivative order {order})          too directly: the response grows without bound with frequency (improper); choose          another output"
+    ))
+}
+
 fn check_rows(what: &str, m: &[Vec<f64>]) -> Result<(), AnalysisError> {
     for (i, row) in m.iter().enumerate() {
         if let Some(j) = row.iter().position(|v| !v.is_finite()) {
@@ -212,6 +218,138 @@ impl LinearModel {
                     )
                 },
             })
+    }
+
+    /// The model driven by `input` together with its time derivatives: `rates[k]` names
+    /// the input that carries the `(k+1)`-th derivative of `input` (a reference generator's
+    /// velocity and acceleration signals, e.g. `ref_dot`, `ref_ddot`). With
+    /// `u_rates[k] = s^(k+1) u`, the response `H(s) = H_0(s) + sum_k s^(k+1) H_k(s)` is
+    /// realised exactly on the same states through
+    /// `s^m (sI - A)^-1 = A^m (sI - A)^-1 + sum_{j<m} s^(m-1-j) A^j`:
+    ///
+    /// ```text
+    /// B' = B_0 + sum_m A^m B_m,    D' = D_0 + sum_m C A^(m-1) B_m
+    /// ```
+    ///
+    /// which needs `D_m = 0` and `C A^j B_m = 0` for `j < m - 1` (else the response grows
+    /// with frequency, an improper transfer function, and an error names the output).
+    /// The result has the inputs of `self` without the rate inputs; `input` keeps its name.
+    pub fn with_rates(&self, input: &str, rates: &[&str]) -> Result<LinearModel, AnalysisError> {
+        let i0 = self.input_index(input)?;
+        let idx: Vec<usize> = rates
+            .iter()
+            .map(|r| self.input_index(r))
+            .collect::<Result<_, _>>()?;
+        if let Some(r) = rates
+            .iter()
+            .zip(&idx)
+            .find(|(_, &k)| k == i0)
+            .map(|(r, _)| r)
+        {
+            return Err(AnalysisError::InvalidArgument(format!(
+                "the rate input '{r}' is the input itself"
+            )));
+        }
+        let p = self.output_names.len();
+        let col = |m: &[Vec<f64>], k: usize| -> Vec<f64> { m.iter().map(|r| r[k]).collect() };
+        let mat_vec = |m: &[Vec<f64>], v: &[f64]| -> Vec<f64> {
+            m.iter()
+                .map(|r| r.iter().zip(v).map(|(a, b)| a * b).sum())
+                .collect()
+        };
+        let mut b = col(&self.b, i0);
+        let mut d = col(&self.d, i0);
+        for (m1, &k) in idx.iter().enumerate() {
+            let m = m1 + 1; // derivative order
+                            // powers[j] = A^j B_m, j = 0..=m
+            let mut v = col(&self.b, k);
+            for j in 0..m {
+                // C A^j B_m must vanish for j < m - 1; it adds to D for j = m - 1.
+                let cv = mat_vec(&self.c, &v);
+                for o in 0..p {
+                    if j + 1 < m {
+                        // zero up to the roundoff of its terms
+                        let terms: f64 = self.c[o].iter().zip(&v).map(|(a, b)| (a * b).abs()).sum();
+                        if cv[o].abs() > 1e-12 * terms {
+                            return Err(improper(&self.output_names[o], rates[m1], m));
+                        }
+                    } else {
+                        d[o] += cv[o];
+                    }
+                }
+                v = mat_vec(&self.a, &v);
+            }
+            for (bi, vi) in b.iter_mut().zip(&v) {
+                *bi += vi;
+            }
+            for o in 0..p {
+                if self.d[o][k] != 0.0 {
+                    return Err(improper(&self.output_names[o], rates[m1], m));
+                }
+            }
+        }
+        check_finite("the input column with rates", &b)?;
+        let keep: Vec<usize> = (0..self.input_names.len())
+            .filter(|j| !idx.contains(j))
+            .collect();
+        let pick = |m: &[Vec<f64>], c: &[f64]| -> Vec<Vec<f64>> {
+            m.iter()
+                .zip(c)
+                .map(|(r, ci)| {
+                    keep.iter()
+                        .map(|&j| if j == i0 { *ci } else { r[j] })
+                        .collect()
+                })
+                .collect()
+        };
+        let mut out = self.clone();
+        out.b = pick(&self.b, &b);
+        out.d = pick(&self.d, &d);
+        out.input_names = keep.iter().map(|&j| self.input_names[j].clone()).collect();
+        out.u_op = keep.iter().map(|&j| self.u_op[j]).collect();
+        Ok(out)
+    }
+
+    /// The loop transfer function `L(s)` of a feedback loop broken at a signal.
+    ///
+    /// `input` must be an additive input on a signal inside the loop and `output` that
+    /// signal's value, so that (negative feedback, `L` the product of the transfer functions
+    /// around the loop) the linear model holds the sensitivity `S = 1 / (1 + L)` from
+    /// `input` to `output`, with `D = 1`. Then `L = S^-1 - 1` is realised on the same states:
+    ///
+    /// ```text
+    /// A_L = A - B C,   B_L = B,   C_L = -C,   D_L = 0
+    /// ```
+    ///
+    /// (`A - B C` is the system with that signal cut: its eigenvalues are the open-loop
+    /// poles). The result has the one input `input` and the one output `L`; its margins
+    /// ([`FrequencyResponse::margins`](crate::analysis::FrequencyResponse::margins)) are the
+    /// loop's gain and phase margins.
+    pub fn loop_transfer(&self, input: &str, output: &str) -> Result<LinearModel, AnalysisError> {
+        let i = self.input_index(input)?;
+        let o = self.output_index(output)?;
+        let d = self.d[o][i];
+        if (d - 1.0).abs() > 1e-9 {
+            return Err(AnalysisError::InvalidArgument(format!(
+                "to break the loop at '{input}', the output must be the value of the signal the                  input is added to (dy/du = 1), but d({output})/d({input}) = {d}"
+            )));
+        }
+        let n = self.n_states();
+        let b: Vec<f64> = self.b.iter().map(|r| r[i]).collect();
+        let c = &self.c[o];
+        let a: Vec<Vec<f64>> = (0..n)
+            .map(|r| (0..n).map(|k| self.a[r][k] - b[r] * c[k]).collect())
+            .collect();
+        let mut out = self.clone();
+        out.a = a;
+        out.b = b.iter().map(|v| vec![*v]).collect();
+        out.c = vec![c.iter().map(|v| -v).collect()];
+        out.d = vec![vec![0.0]];
+        out.input_names = vec![input.to_string()];
+        out.u_op = vec![self.u_op[i]];
+        out.output_names = vec!["L".to_string()];
+        out.y_op = vec![self.y_op[o]];
+        Ok(out)
     }
 
     /// Index of an output by name.
@@ -436,6 +574,11 @@ pub struct SteadyStateOptions {
     /// Relative threshold on the singular values of the equilibrated Jacobian below which
     /// a direction counts as undetermined.
     pub singular_tol: f64,
+    /// States held at their guess: their own derivative need not vanish and they take no
+    /// part in the Newton iteration. For a state that feeds nothing back, e.g. the integral
+    /// of a controller with `K_i = 0`, which drifts with the remaining error at any
+    /// operating point; the linearisation about the result is still exact.
+    pub hold: Vec<String>,
 }
 
 impl Default for SteadyStateOptions {
@@ -445,6 +588,7 @@ impl Default for SteadyStateOptions {
             rtol: 1e-10,
             atol: 1e-12,
             singular_tol: 1e-11,
+            hold: Vec::new(),
         }
     }
 }
@@ -477,7 +621,8 @@ pub fn steady_state(sys: &System, x_guess: &[f64], t: f64) -> Result<Vec<f64>, A
 /// `rtol |x_i| + atol` for every state and the residual is consistent. Errors: no
 /// convergence ([`AnalysisError::SteadyStateNotFound`], naming the state with the largest
 /// residual), or a singular Jacobian with a right-hand side that cannot vanish
-/// ([`AnalysisError::NoEquilibrium`], naming the undetermined states).
+/// ([`AnalysisError::NoEquilibrium`], naming the undetermined states). States named in
+/// [`SteadyStateOptions::hold`] keep their guess and their derivative is left out.
 pub fn steady_state_with(
     sys: &System,
     x_guess: &[f64],
@@ -499,9 +644,28 @@ pub fn steady_state_with(
         ));
     }
     let names = sys.state_names();
+    let mut held = vec![false; n];
+    for h in &opts.hold {
+        let i = names.iter().position(|s| s == h).ok_or_else(|| {
+            AnalysisError::InvalidArgument(format!(
+                "the held state '{h}' is not a state of the system (its states are: {})",
+                names.join(", ")
+            ))
+        })?;
+        held[i] = true;
+    }
+    // Held states: their derivative is not part of the residual.
+    let rhs = |x: &[f64], f: &mut [f64]| {
+        sys.rhs(t, x, f);
+        for (fi, h) in f.iter_mut().zip(&held) {
+            if *h && fi.is_finite() {
+                *fi = 0.0;
+            }
+        }
+    };
     let mut x = x_guess.to_vec();
     let mut f = vec![0.0; n];
-    sys.rhs(t, &x, &mut f);
+    rhs(&x, &mut f);
     check_finite("dx/dt at the steady-state guess", &f)?;
     if n == 0 {
         return Ok(SteadyState {
@@ -533,6 +697,14 @@ pub fn steady_state_with(
         for (&(i, j), &v) in pattern.iter().zip(&vals) {
             jac[i][j] += v;
         }
+        // A held state: unit row, empty column, zero residual, so its Newton step is 0.
+        for i in (0..n).filter(|&i| held[i]) {
+            for k in 0..n {
+                jac[i][k] = 0.0;
+                jac[k][i] = 0.0;
+            }
+            jac[i][i] = 1.0;
+        }
         check_rows("the Jacobian during the steady-state search", &jac)?;
         let step = newton_step(&jac, &f, opts.singular_tol)?;
         // Residual tolerance per state: roundoff of the terms J_ij x_j, and a relative
@@ -554,7 +726,7 @@ pub fn steady_state_with(
             // Take the (tiny) last step when it does not increase the residual.
             let xn: Vec<f64> = x.iter().zip(&step.delta).map(|(a, d)| a + d).collect();
             let mut fnew = vec![0.0; n];
-            sys.rhs(t, &xn, &mut fnew);
+            rhs(&xn, &mut fnew);
             let (x, f) = if fnew.iter().all(|v| v.is_finite())
                 && merit(&fnew, &step.row_scale) <= merit(&f, &step.row_scale)
             {
@@ -588,7 +760,7 @@ pub fn steady_state_with(
                 .map(|(a, d)| a + lambda * d)
                 .collect();
             let mut fnew = vec![0.0; n];
-            sys.rhs(t, &xn, &mut fnew);
+            rhs(&xn, &mut fnew);
             if fnew.iter().all(|v| v.is_finite()) {
                 let m1 = merit(&fnew, &step.row_scale);
                 if m1 <= (1.0 - 1e-4 * lambda) * m0 || m0 == 0.0 {

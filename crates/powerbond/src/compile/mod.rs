@@ -446,13 +446,20 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                 .map(|e| e.name.clone())
                 .collect();
             known.extend(model.signals.iter().map(|s| s.block.clone()));
+            let params: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
+            let sources = if known.is_empty() {
+                "no sources or signals".to_string()
+            } else {
+                format!("sources and signals {}", known.join(", "))
+            };
+            let params = if params.is_empty() {
+                "no parameters".to_string()
+            } else {
+                format!("parameters {}", params.join(", "))
+            };
             return Err(CompileError::UnknownInput {
                 name: name.clone(),
-                known: if known.is_empty() {
-                    "no sources or signals (parameters are inputs too)".into()
-                } else {
-                    format!("sources and signals {}", known.join(", "))
-                },
+                known: format!("{sources}; {params}"),
             });
         }
     }

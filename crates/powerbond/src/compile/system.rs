@@ -727,13 +727,36 @@ impl System {
     }
 
     /// Exact partial derivatives of `exprs` by each variable of `by`, evaluated at
-    /// (t, x) with inputs at 0: `result[k][i] = d exprs[i] / d by[k]`. Works on a copy of
-    /// the pool, so the system's tapes are unaffected.
+    /// (t, x) with inputs at 0: `result[k][i] = d exprs[i] / d by[k]`. A derivative by a
+    /// parameter follows the derived parameters computed from it (their formulas are
+    /// substituted first, so `d/dK` of an expression of `K2 = 2 K` counts `K2` too); a
+    /// derived parameter given as `by` is differentiated as an independent value. Works on
+    /// a copy of the pool, so the system's tapes are unaffected.
     pub fn derivatives(&self, exprs: &[E], by: &[Var], t: f64, x: &[f64]) -> Vec<Vec<f64>> {
         let mut pool = self.pool.clone();
         by.iter()
             .map(|&v| {
-                let d = pool.diff_many(exprs, v);
+                let mut roots = exprs.to_vec();
+                if let Var::Param(i) = v {
+                    // Inline the derived parameters (other than `v` itself), as often as
+                    // the chain is long (the reader rejected cycles).
+                    let derived = &self.derived;
+                    for _ in 0..derived.len() {
+                        let mut changed = false;
+                        roots = pool.subst(&roots, &mut |_, w| match w {
+                            Var::Param(j) if j != i => {
+                                let e = derived.get(j as usize).copied().flatten();
+                                changed |= e.is_some();
+                                e
+                            }
+                            _ => None,
+                        });
+                        if !changed {
+                            break;
+                        }
+                    }
+                }
+                let d = pool.diff_many(&roots, v);
                 eval_in(&pool, &self.params, &d, t, x)
             })
             .collect()

@@ -31,6 +31,11 @@
 //! f_min = 1.0
 //! f_max = 1000.0
 //! points = 400
+//! at = "initial"                 # or "steady" (Newton) or "t=0.5" (simulated)
+//! hold = []                      # states the steady-state search leaves alone
+//! settle = 1.0                   # steady: Newton from the state simulated at t0 + 1 s
+//! rates = []                     # inputs carrying d(input)/dt, d2(input)/dt2, ...
+//! response = "direct"            # or "loop": L(s) of the loop broken at `input`
 //!
 //! [[acceptance]]
 //! metric = "overshoot_percent"   # see `METRICS`
@@ -47,7 +52,7 @@ use crate::solve::{Method, SolverOptions};
 use toml::de::{DeTable, DeValue};
 
 /// The metrics an acceptance bound can name.
-pub const METRICS: &str = "overshoot_percent, settling_time_2, settling_time_5, rise_time, steady_state_error, rms_error, rms_error_percent (of `scale`), max_error, max, min, final, mean, peak_db, peak_hz, phase_crossing_hz (at `phase`, default -90 deg), bandwidth_hz, completed (1 when the run reached its end)";
+pub const METRICS: &str = "overshoot_percent, settling_time_2, settling_time_5, rise_time, steady_state_error, rms_error, rms_error_percent (of `scale`), max_error, max, min, final, mean, peak_db, peak_hz, phase_crossing_hz (at `phase`, default -90 deg), bandwidth_hz, dc_gain_db, gain_margin_db, phase_crossover_hz, phase_margin_deg, gain_crossover_hz, completed (1 when the run reached its end)";
 
 /// What an experiment analyses.
 #[derive(Clone, Debug, PartialEq)]
@@ -66,7 +71,44 @@ pub enum Kind {
         f_max: f64,
         /// Grid points.
         points: usize,
+        /// Inputs carrying the 1st, 2nd, ... time derivative of `input` (a reference's
+        /// velocity and acceleration signals), see
+        /// [`LinearModel::with_rates`](crate::analysis::LinearModel::with_rates).
+        rates: Vec<String>,
+        /// Direct response, or the loop transfer function broken at `input`.
+        response: Response,
+        /// Where to linearise.
+        at: OperatingPoint,
+        /// States held at their initial value in the steady-state search.
+        hold: Vec<String>,
+        /// With a steady operating point: start the Newton search from the state of a
+        /// simulation of this length (s) instead of the initial state.
+        settle: Option<f64>,
     },
+}
+
+/// Which transfer function a frequency experiment shows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Response {
+    /// `input -> output` of the linearised model.
+    #[default]
+    Direct,
+    /// The loop transfer function `L` of the feedback loop broken at the signal `input`
+    /// (`output` must be that signal's value), see
+    /// [`LinearModel::loop_transfer`](crate::analysis::LinearModel::loop_transfer).
+    Loop,
+}
+
+/// The operating point of a frequency experiment.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum OperatingPoint {
+    /// The model's initial state at its start time.
+    #[default]
+    Initial,
+    /// The steady state found by Newton from the initial state at the start time.
+    Steady,
+    /// The state at this time (s) of a simulation from the initial state.
+    Time(f64),
 }
 
 /// How to draw the result.
@@ -306,6 +348,7 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
     };
     let mut kind = "time".to_string();
     let mut freq: Option<(String, String, f64, f64, usize)> = None;
+    let mut freq_extra = FreqExtra::default();
     let mut saw = false;
     for (k, v) in doc.get_ref().iter() {
         let off = k.span().start;
@@ -424,13 +467,47 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
                         "f_min" => a = num(&map, vv, "f_min")?,
                         "f_max" => b = num(&map, vv, "f_max")?,
                         "points" => n = num(&map, vv, "points")? as usize,
+                        "rates" => freq_extra.rates = strings(&map, vv, "rates")?,
+                        "hold" => freq_extra.hold = strings(&map, vv, "hold")?,
+                        "settle" => {
+                            let t = num(&map, vv, "settle")?;
+                            if t <= 0.0 {
+                                return Err(err(
+                                    &map,
+                                    vv.span().start,
+                                    ErrorKind::NonPhysical,
+                                    "settle must be a positive time (s)",
+                                ));
+                            }
+                            freq_extra.settle = Some(t);
+                        }
+                        "response" => {
+                            freq_extra.response = match text(&map, vv, "response")?.as_str() {
+                                "direct" => Response::Direct,
+                                "loop" => Response::Loop,
+                                other => {
+                                    return Err(err(
+                                        &map,
+                                        vv.span().start,
+                                        ErrorKind::UnknownType,
+                                        format!("unknown response '{other}' (direct, loop)"),
+                                    ))
+                                }
+                            }
+                        }
+                        "at" => {
+                            let w = text(&map, vv, "at")?;
+                            freq_extra.at = parse_operating_point(&w).map_err(|m| {
+                                err(&map, vv.span().start, ErrorKind::Type, m)
+                            })?;
+                        }
                         other => {
                             return Err(unknown(
                                 &map,
                                 kk.span().start,
                                 other,
                                 "[frequency]",
-                                "input, output, f_min, f_max, points",
+                                "input, output, f_min, f_max, points, rates, response, at, hold, settle",
                             ))
                         }
                     }
@@ -491,6 +568,11 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
             f_min,
             f_max,
             points,
+            rates: freq_extra.rates,
+            response: freq_extra.response,
+            at: freq_extra.at,
+            hold: freq_extra.hold,
+            settle: freq_extra.settle,
         },
         ("frequency", None) => {
             return Err(err(
@@ -510,6 +592,38 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
         }
     };
     Ok(ex)
+}
+
+/// The optional keys of `[frequency]`.
+#[derive(Default)]
+struct FreqExtra {
+    rates: Vec<String>,
+    response: Response,
+    at: OperatingPoint,
+    hold: Vec<String>,
+    settle: Option<f64>,
+}
+
+/// `initial`, `steady` or `t=T` (T in s).
+pub fn parse_operating_point(s: &str) -> Result<OperatingPoint, String> {
+    let v = s.trim();
+    match v {
+        "initial" => return Ok(OperatingPoint::Initial),
+        "steady" => return Ok(OperatingPoint::Steady),
+        _ => {}
+    }
+    if let Some(rest) = v.strip_prefix("t=") {
+        let num = rest.trim();
+        let num = num.strip_suffix('s').map(str::trim_end).unwrap_or(num);
+        if let Ok(t) = num.parse::<f64>() {
+            if t.is_finite() {
+                return Ok(OperatingPoint::Time(t));
+            }
+        }
+    }
+    Err(format!(
+        "operating point '{s}': expected initial, steady or t=T (T in s, e.g. t=0.5)"
+    ))
 }
 
 fn read_acceptance(map: &SourceMap, v: &SV<'_>) -> Result<Acceptance, ModelError> {
@@ -721,7 +835,11 @@ pub fn run(
     }
     let model = crate::model::build(&spec)?;
     let inputs = match &ex.kind {
-        Kind::Frequency { input, .. } => vec![input.clone()],
+        Kind::Frequency { input, rates, .. } => {
+            let mut v = vec![input.clone()];
+            v.extend(rates.iter().cloned());
+            v
+        }
         Kind::Time => Vec::new(),
     };
     let sys = compile(
@@ -820,10 +938,28 @@ pub fn run(
             f_min,
             f_max,
             points,
+            rates,
+            response,
+            at,
+            hold,
+            settle,
         } => {
-            let x0 = sys.x0().to_vec();
-            let out = analysis::linearize(&sys, opts.t0, &x0, &[output.as_str()])
-                .and_then(|lm| analysis::bode(&lm, input, output, *f_min, *f_max, *points));
+            let out = operating_point(&sys, at, hold, *settle, &opts)
+                .and_then(|(t, x)| analysis::linearize(&sys, t, &x, &[output.as_str()]))
+                .and_then(|lm| {
+                    let r: Vec<&str> = rates.iter().map(String::as_str).collect();
+                    if r.is_empty() {
+                        Ok(lm)
+                    } else {
+                        lm.with_rates(input, &r)
+                    }
+                })
+                .and_then(|lm| match response {
+                    Response::Direct => analysis::bode(&lm, input, output, *f_min, *f_max, *points),
+                    Response::Loop => lm
+                        .loop_transfer(input, output)
+                        .and_then(|l| analysis::bode(&l, input, "L", *f_min, *f_max, *points)),
+                });
             match out {
                 Ok(fr) => {
                     result.checks = check_freq(ex, &fr);
@@ -835,6 +971,40 @@ pub fn run(
     }
     result.seconds = start.elapsed().as_secs_f64();
     Ok(result)
+}
+
+/// The operating point (time, state) of a frequency experiment.
+fn operating_point(
+    sys: &crate::compile::System,
+    at: &OperatingPoint,
+    hold: &[String],
+    settle: Option<f64>,
+    opts: &SolverOptions,
+) -> Result<(f64, Vec<f64>), analysis::AnalysisError> {
+    match at {
+        OperatingPoint::Initial => Ok((opts.t0, sys.x0().to_vec())),
+        OperatingPoint::Steady => {
+            let o = analysis::SteadyStateOptions {
+                hold: hold.to_vec(),
+                ..Default::default()
+            };
+            // Held states keep their initial value, also after settling.
+            let guess = match settle {
+                Some(t) => {
+                    let mut x = analysis::state_at(sys, opts.t0 + t, opts)?;
+                    for h in hold {
+                        if let Some(i) = sys.state_names().iter().position(|s| s == h) {
+                            x[i] = sys.x0()[i];
+                        }
+                    }
+                    x
+                }
+                None => sys.x0().to_vec(),
+            };
+            analysis::steady_state_with(sys, &guess, opts.t0, &o).map(|s| (opts.t0, s.x))
+        }
+        OperatingPoint::Time(t) => analysis::state_at(sys, *t, opts).map(|x| (*t, x)),
+    }
 }
 
 fn check_time(ex: &Experiment, sim: &SimResult, completed: bool) -> Vec<Check> {
@@ -969,6 +1139,23 @@ fn check_freq(ex: &Experiment, fr: &FrequencyResponse) -> Vec<Check> {
                     .bandwidth_hz()
                     .map_err(|e| e.to_string())
                     .and_then(|o| o.ok_or("no -3 dB crossing in the range".into())),
+                "dc_gain_db" => Ok(20.0 * fr.low_frequency_gain().log10()),
+                "gain_margin_db" => fr.margins().map_err(|e| e.to_string()).and_then(|m| {
+                    m.gain_margin_db
+                        .ok_or("the phase does not cross -180 deg in the range".into())
+                }),
+                "phase_crossover_hz" => fr.margins().map_err(|e| e.to_string()).and_then(|m| {
+                    m.phase_crossover_hz
+                        .ok_or("the phase does not cross -180 deg in the range".into())
+                }),
+                "phase_margin_deg" => fr.margins().map_err(|e| e.to_string()).and_then(|m| {
+                    m.phase_margin_deg
+                        .ok_or("|L| does not cross 0 dB in the range".into())
+                }),
+                "gain_crossover_hz" => fr.margins().map_err(|e| e.to_string()).and_then(|m| {
+                    m.gain_crossover_hz
+                        .ok_or("|L| does not cross 0 dB in the range".into())
+                }),
                 other => Err(format!("unknown frequency metric '{other}' ({METRICS})")),
             };
             make_check(ex, a, a.metric.clone(), v)
