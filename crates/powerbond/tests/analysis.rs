@@ -701,3 +701,145 @@ fn hydraulic_cylinder_steady_state_despite_badly_scaled_jacobian() {
     assert!(rel(modes[0].natural_frequency_rad_s, wn) < 1e-9);
     assert!(rel(modes[0].damping_ratio, zeta) < 1e-9);
 }
+
+fn hand_model(
+    a: Vec<Vec<f64>>,
+    b: Vec<Vec<f64>>,
+    c: Vec<Vec<f64>>,
+    d: Vec<Vec<f64>>,
+    inputs: &[&str],
+) -> powerbond::analysis::LinearModel {
+    let n = a.len();
+    powerbond::analysis::LinearModel {
+        state_names: (0..n).map(|i| format!("x{i}")).collect(),
+        input_names: inputs.iter().map(|s| s.to_string()).collect(),
+        output_names: vec!["y".into()],
+        x_op: vec![0.0; n],
+        t_op: 0.0,
+        u_op: vec![0.0; inputs.len()],
+        y_op: vec![0.0],
+        dx_op: vec![0.0; n],
+        a,
+        b,
+        c,
+        d,
+    }
+}
+
+#[test]
+fn zeros_leave_out_decoupling_zeros() {
+    // diag(-1, -2), B = [1; 1], C = [1, 0]: H = 1/(s + 1), the mode -2 unobservable.
+    // In the coordinates x' = T x, T = [1 1; 0 1], every entry couples the two states
+    // (no structural decoupling), but the Rosenbrock pencil still loses rank at -2.
+    let a = vec![vec![-1.0, -1.0], vec![0.0, -2.0]];
+    let b = vec![vec![2.0], vec![1.0]];
+    let c = vec![vec![1.0, -1.0]];
+    let lm = hand_model(a.clone(), b.clone(), c.clone(), vec![vec![0.0]], &["u"]);
+    for f in [0.01, 0.3, 10.0] {
+        let h = response_at(&lm, "u", "y", f).unwrap();
+        let want = Complex64::new(1.0, 0.0) / Complex64::new(1.0, 2.0 * PI * f);
+        assert!((h - want).norm() < 1e-12 * want.norm());
+    }
+    assert!(zeros(&lm, "u", "y").unwrap().is_empty());
+    // with feedthrough 2: H = (2 s + 3)/(s + 1), the one zero -1.5 stays, -2 goes
+    let lm = hand_model(a, b, c, vec![vec![2.0]], &["u"]);
+    let z = zeros(&lm, "u", "y").unwrap();
+    assert_eq!(z.len(), 1, "{z:?}");
+    assert!((z[0] - Complex64::new(-1.5, 0.0)).norm() < 1e-10, "{z:?}");
+    // a structurally unreachable state (x1 neither driven nor seen): no zero at its pole
+    let lm = hand_model(
+        vec![vec![-1.0, 0.0], vec![0.0, -5.0]],
+        vec![vec![1.0], vec![0.0]],
+        vec![vec![1.0, 1.0]],
+        vec![vec![0.0]],
+        &["u"],
+    );
+    assert!(zeros(&lm, "u", "y").unwrap().is_empty());
+}
+
+#[test]
+fn loop_transfer_of_a_closed_triple_lag() {
+    // Closed loop: the signal e = d - K x3 drives three lags; output e (D = 1).
+    let k = 4.0;
+    let lm = hand_model(
+        vec![
+            vec![-1.0, 0.0, -k],
+            vec![1.0, -1.0, 0.0],
+            vec![0.0, 1.0, -1.0],
+        ],
+        vec![vec![1.0], vec![0.0], vec![0.0]],
+        vec![vec![0.0, 0.0, -k]],
+        vec![vec![1.0]],
+        &["d"],
+    );
+    let l = lm.loop_transfer("d", "y").unwrap();
+    for f in [0.01, 0.2, 0.27, 3.0] {
+        let h = response_at(&l, "d", "L", f).unwrap();
+        let s1 = Complex64::new(1.0, 2.0 * PI * f);
+        let want = Complex64::new(k, 0.0) / (s1 * s1 * s1);
+        assert!((h - want).norm() < 1e-12 * want.norm(), "{h} {want}");
+    }
+    // the margins of L are those of K/(s + 1)^3
+    let m = bode(&l, "d", "L", 1e-3, 1e3, 121)
+        .unwrap()
+        .margins()
+        .unwrap();
+    assert!((m.gain_margin_db.unwrap() - 20.0 * (8.0 / k).log10()).abs() < 1e-8);
+    // the output must be the signal the input is added to
+    let bad = hand_model(
+        vec![vec![-1.0]],
+        vec![vec![1.0]],
+        vec![vec![1.0]],
+        vec![vec![0.0]],
+        &["d"],
+    );
+    assert!(matches!(
+        bad.loop_transfer("d", "y"),
+        Err(AnalysisError::InvalidArgument(_))
+    ));
+}
+
+#[test]
+fn rate_inputs_realise_the_derivative_exactly() {
+    // x' = -x + u + u_dot, y = x: with u_dot = s u, H = (1 + s)/(s + 1) = 1
+    let lm = hand_model(
+        vec![vec![-1.0]],
+        vec![vec![1.0, 1.0]],
+        vec![vec![1.0]],
+        vec![vec![0.0, 0.0]],
+        &["u", "u_dot"],
+    );
+    let r = lm.with_rates("u", &["u_dot"]).unwrap();
+    assert_eq!(r.input_names, vec!["u".to_string()]);
+    for f in [0.01, 1.0, 100.0] {
+        let h = response_at(&r, "u", "y", f).unwrap();
+        assert!((h - Complex64::new(1.0, 0.0)).norm() < 1e-12, "{h}");
+    }
+    // Second derivative: x1' = x2, x2' = -x1 - x2 + u_ddot, y = x1: s^2/(s^2 + s + 1)
+    let lm = hand_model(
+        vec![vec![0.0, 1.0], vec![-1.0, -1.0]],
+        vec![vec![0.0, 0.0, 0.0], vec![0.0, 0.0, 1.0]],
+        vec![vec![1.0, 0.0]],
+        vec![vec![0.0, 0.0, 0.0]],
+        &["u", "u_dot", "u_ddot"],
+    );
+    let r = lm.with_rates("u", &["u_dot", "u_ddot"]).unwrap();
+    for f in [0.05, 0.2, 3.0] {
+        let s = Complex64::new(0.0, 2.0 * PI * f);
+        let want = s * s / (s * s + s + 1.0);
+        let h = response_at(&r, "u", "y", f).unwrap();
+        assert!(
+            (h - want).norm() < 1e-12 * want.norm().max(1e-3),
+            "{h} {want}"
+        );
+    }
+    // an output fed directly by the rate input would be improper
+    let lm = hand_model(
+        vec![vec![-1.0]],
+        vec![vec![1.0, 0.0]],
+        vec![vec![1.0]],
+        vec![vec![0.0, 1.0]],
+        &["u", "u_dot"],
+    );
+    assert!(lm.with_rates("u", &["u_dot"]).is_err());
+}

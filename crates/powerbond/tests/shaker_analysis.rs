@@ -457,3 +457,36 @@ fn small_step_linear_and_nonlinear_agree() {
     );
     assert!(worst < 0.02 * step.abs(), "{worst} m");
 }
+
+#[test]
+fn parameter_input_follows_the_derived_parameters() {
+    // The valve's land coefficients K_VPL, K_VRL are derived from K_V = Q_N / sqrt(dP_N):
+    // d(rhs)/d(Q_N) must go through them. Reference: central differences of the
+    // right-hand side with Q_N changed by +-1e-6 (set_param recomputes the derived ones).
+    let mut sys = shaker_at(0.15, &["valve.Q_N"]);
+    let x_op = operating_point(&sys);
+    let lm = linearize(&sys, 0.0, &x_op, &["x"]).unwrap();
+    let q = Q_N;
+    let n = sys.n_states();
+    let mut fp = vec![0.0; n];
+    let mut fm = vec![0.0; n];
+    let h = 1e-6 * q;
+    sys.set_param("valve.Q_N", q + h).unwrap();
+    sys.rhs(0.0, &x_op, &mut fp);
+    sys.set_param("valve.Q_N", q - h).unwrap();
+    sys.rhs(0.0, &x_op, &mut fm);
+    let mut nonzero = 0;
+    for i in 0..n {
+        let fd = (fp[i] - fm[i]) / (2.0 * h);
+        let b = lm.b[i][0];
+        assert!(
+            (b - fd).abs() <= 1e-6 * fd.abs().max(1e-3),
+            "{}: d/dQ_N {b} vs central difference {fd}",
+            sys.state_names()[i]
+        );
+        if b != 0.0 {
+            nonzero += 1;
+        }
+    }
+    assert_eq!(nonzero, 2, "the two chamber pressures depend on Q_N");
+}
