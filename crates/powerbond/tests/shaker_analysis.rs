@@ -218,6 +218,7 @@ fn op_values(sys: &System, x_op: &[f64]) -> (f64, f64, f64, f64) {
 }
 
 /// Solve the complex n x n system m z = r by Gaussian elimination with partial pivoting.
+#[allow(clippy::needless_range_loop)] // textbook elimination on rows k and i
 fn solve_complex(mut m: Vec<Vec<Complex64>>, mut r: Vec<Complex64>) -> Vec<Complex64> {
     let n = r.len();
     for k in 0..n {

@@ -699,10 +699,10 @@ pub fn steady_state_with(
         }
         // A held state: unit row, empty column, zero residual, so its Newton step is 0.
         for i in (0..n).filter(|&i| held[i]) {
-            for k in 0..n {
-                jac[i][k] = 0.0;
-                jac[k][i] = 0.0;
+            for row in jac.iter_mut() {
+                row[i] = 0.0;
             }
+            jac[i].iter_mut().for_each(|v| *v = 0.0);
             jac[i][i] = 1.0;
         }
         check_rows("the Jacobian during the steady-state search", &jac)?;
