@@ -583,6 +583,13 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
             "steps {} (rejected {}), rhs evaluations {}, Jacobians {}, LU factorisations {}, events {}",
             s.steps, s.rejected_steps, s.rhs_evals, s.jac_evals, s.lu_factorizations, s.events
         );
+        match &solution.auto {
+            Some(a) => eprintln!(
+                "method {} (auto: spectral radius {:.3e} 1/s, stiffness {:.3}, oscillatory pairs {})",
+                solution.method, a.spectral_radius, a.stiffness, a.oscillatory_pairs
+            ),
+            None => eprintln!("method {}", solution.method),
+        }
     }
     if let Some(e) = solution.error {
         let kept = solution.t.last().copied().unwrap_or(opts.t0);

@@ -1,7 +1,8 @@
 //! Running a compiled [`System`] and collecting its outputs.
 
 use crate::compile::System;
-use crate::solve::{solve, OdeSystem, SolveError, SolverOptions, SolverStats};
+use crate::solve::{solve, AutoChoice, Method, OdeSystem, SolveError, SolverOptions, SolverStats};
+use std::fmt::Write as _;
 use std::io::Write;
 
 impl OdeSystem for System {
@@ -43,6 +44,10 @@ pub struct SimResult {
     pub stats: SolverStats,
     /// What stopped the run early, if anything (the rows computed before are kept).
     pub error: Option<SolveError>,
+    /// The integration method actually used (what `auto` resolved to).
+    pub method: Method,
+    /// With `--solver auto`: the stiffness figures the choice was based on.
+    pub auto: Option<AutoChoice>,
 }
 
 impl SimResult {
@@ -68,10 +73,10 @@ impl SimResult {
         }
         s.push('\n');
         for (t, row) in self.t.iter().zip(&self.rows) {
-            s.push_str(&format!("{t}"));
+            // `write!` into the buffer formats in place (no String per value)
+            let _ = write!(s, "{t}");
             for v in row {
-                s.push(',');
-                s.push_str(&format!("{v}"));
+                let _ = write!(s, ",{v}");
             }
             s.push('\n');
         }
@@ -105,5 +110,7 @@ pub fn simulate_from(sys: &System, x0: &[f64], opts: &SolverOptions) -> SimResul
         states: sol.x,
         stats: sol.stats,
         error,
+        method: sol.method,
+        auto: sol.auto,
     }
 }

@@ -171,8 +171,9 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
     let mut states: Vec<StateDef> = Vec::new();
     let usym = |pool: &mut Pool, s: SymId| pool.var(Var::Unknown(s));
 
+    let bond_lists = model.bond_lists();
     for (el, e) in model.elements.iter().enumerate() {
-        let bl = model.bonds_of(el);
+        let bl = &bond_lists[el];
         match &e.kind {
             ElementKind::Se(v) => {
                 let (b, _) = bl[0];
@@ -295,7 +296,7 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
             ElementKind::TF(n) | ElementKind::GY(n) => {
                 let is_tf = matches!(e.kind, ElementKind::TF(_));
                 let (mut b1, mut b2) = (usize::MAX, usize::MAX);
-                for &(b, p) in &bl {
+                for &(b, p) in bl {
                     if p == 0 {
                         b1 = b
                     } else {
@@ -358,7 +359,7 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                     })?;
                 let s_strong = model.sign_into(strong, el);
                 let mut sum = pool.c(0.0);
-                for &(b, _) in &bl {
+                for &(b, _) in bl {
                     if b == strong {
                         continue;
                     }

@@ -76,8 +76,10 @@ struct Tapes {
     jac: Tape,
     out: Tape,
     roots: Tape,
+    /// The stored energy alone (for the balance residual), kept out of `out` so that
+    /// ordinary output rows do not pay for its quadrature.
+    energy: Tape,
     loops: Option<super::newton::LoopSolver>,
-    out_buf: Vec<f64>,
 }
 
 impl Tapes {
@@ -181,8 +183,9 @@ pub(crate) fn build(
     let mut stored_terms = Vec::new();
     let mut p_in_terms = Vec::new();
     let mut p_diss_terms = Vec::new();
+    let bond_lists = model.bond_lists();
     for (el, e) in model.elements.iter().enumerate() {
-        let bl = model.bonds_of(el);
+        let bl = &bond_lists[el];
         let Some(&(b, _)) = bl.first() else { continue };
         let bond = &model.bonds[b];
         let s = model.sign_into(b, el);
@@ -370,11 +373,9 @@ pub(crate) fn build(
 
     let rhs_tape = Tape::new(&pool, &derivs).map_err(|e| CompileError::Internal(e.to_string()))?;
     let jac_tape = Tape::new(&pool, &jac).map_err(|e| CompileError::Internal(e.to_string()))?;
-    let mut out_all = outputs.clone();
-    out_all.extend_from_slice(&time_event_exprs);
-    out_all.push(stored_energy);
-    let n_out_all = out_all.len();
-    let out_tape = Tape::new(&pool, &out_all).map_err(|e| CompileError::Internal(e.to_string()))?;
+    let out_tape = Tape::new(&pool, &outputs).map_err(|e| CompileError::Internal(e.to_string()))?;
+    let energy_tape =
+        Tape::new(&pool, &[stored_energy]).map_err(|e| CompileError::Internal(e.to_string()))?;
     let root_tape = Tape::new(&pool, &roots).map_err(|e| CompileError::Internal(e.to_string()))?;
 
     // ---- report
@@ -434,8 +435,8 @@ pub(crate) fn build(
             jac: jac_tape,
             out: out_tape,
             roots: root_tape,
+            energy: energy_tape,
             loops: loop_solver,
-            out_buf: vec![0.0; n_out_all],
         }),
         input_vars: Vec::new(),
         stored_energy0: 0.0,
@@ -539,6 +540,7 @@ impl System {
         t.jac.set_params(&self.params);
         t.out.set_params(&self.params);
         t.roots.set_params(&self.params);
+        t.energy.set_params(&self.params);
         if let Some(l) = t.loops.as_mut() {
             l.set_params(&self.params);
         }
@@ -611,37 +613,39 @@ impl System {
         tp.roots.eval_with_loops(t, x, &[], z, g);
     }
 
-    /// Outputs at (t, x) into `out` (length `output_names().len()`).
+    /// Outputs at (t, x) into `out` (length `output_names().len()`). Does not allocate.
     pub fn outputs(&self, t: f64, x: &[f64], out: &mut [f64]) {
-        let buf = self.eval_out(t, x);
-        let k = self.outputs.len();
-        out[..k].copy_from_slice(&buf[..k]);
+        let k = self.outputs.len().min(out.len());
+        let out = &mut out[..k];
+        {
+            let mut tp = self.tapes.borrow_mut();
+            if tp.solve_loops(t, x) {
+                let tp = &mut *tp;
+                let z = tp.loops.as_ref().map(|l| l.z.as_slice()).unwrap_or(&[]);
+                tp.out.eval_with_loops(t, x, &[], z, out);
+            } else {
+                out.iter_mut().for_each(|v| *v = f64::NAN);
+            }
+        }
         if let Some(ec) = &self.energy {
             // The residual column holds E_stored - E_in + E_diss; subtract E_stored(0).
-            out[ec.residual] -= self.stored_energy0;
+            if let Some(r) = out.get_mut(ec.residual) {
+                *r -= self.stored_energy0;
+            }
         }
-    }
-
-    fn eval_out(&self, t: f64, x: &[f64]) -> Vec<f64> {
-        let mut tp = self.tapes.borrow_mut();
-        let ok = tp.solve_loops(t, x);
-        let tp = &mut *tp;
-        let mut buf = std::mem::take(&mut tp.out_buf);
-        if ok {
-            let z = tp.loops.as_ref().map(|l| l.z.as_slice()).unwrap_or(&[]);
-            tp.out.eval_with_loops(t, x, &[], z, &mut buf);
-        } else {
-            buf.iter_mut().for_each(|v| *v = f64::NAN);
-        }
-        let r = buf.clone();
-        tp.out_buf = buf;
-        r
     }
 
     /// Stored energy (J) at (t, x).
     pub fn stored_energy_at(&self, t: f64, x: &[f64]) -> f64 {
-        let buf = self.eval_out(t, x);
-        buf[buf.len() - 1]
+        let mut tp = self.tapes.borrow_mut();
+        if !tp.solve_loops(t, x) {
+            return f64::NAN;
+        }
+        let tp = &mut *tp;
+        let z = tp.loops.as_ref().map(|l| l.z.as_slice()).unwrap_or(&[]);
+        let mut e = [0.0];
+        tp.energy.eval_with_loops(t, x, &[], z, &mut e);
+        e[0]
     }
 
     /// Instants in (t0, t_end] where a source switches.

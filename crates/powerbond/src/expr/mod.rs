@@ -15,7 +15,68 @@ pub mod parse;
 pub mod print;
 pub mod tape;
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// A fast, non-cryptographic hasher (the multiply-rotate "Fx" hash of rustc) for the
+/// pool's maps keyed by small integers and nodes: compilation is dominated by these
+/// look-ups, and model files are not an adversary that needs SipHash's flood resistance.
+#[derive(Default, Clone, Copy)]
+pub(crate) struct FxHasher {
+    hash: u64,
+}
+
+impl FxHasher {
+    #[inline]
+    fn add(&mut self, w: u64) {
+        self.hash = (self.hash.rotate_left(5) ^ w).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+impl Hasher for FxHasher {
+    #[inline]
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut b = [0u8; 8];
+            b[..chunk.len()].copy_from_slice(chunk);
+            self.add(u64::from_le_bytes(b));
+        }
+    }
+    #[inline]
+    fn write_u8(&mut self, i: u8) {
+        self.add(i as u64)
+    }
+    #[inline]
+    fn write_u16(&mut self, i: u16) {
+        self.add(i as u64)
+    }
+    #[inline]
+    fn write_u32(&mut self, i: u32) {
+        self.add(i as u64)
+    }
+    #[inline]
+    fn write_u64(&mut self, i: u64) {
+        self.add(i)
+    }
+    #[inline]
+    fn write_usize(&mut self, i: usize) {
+        self.add(i as u64)
+    }
+    #[inline]
+    fn finish(&self) -> u64 {
+        self.hash
+    }
+}
+
+/// A `HashMap` with [`FxHasher`].
+pub(crate) type FxHashMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
+/// A `HashSet` with [`FxHasher`].
+pub(crate) type FxHashSet<K> = HashSet<K, BuildHasherDefault<FxHasher>>;
+
+/// An empty [`FxHashMap`] with room for `n` entries.
+pub(crate) fn fx_map<K, V>(n: usize) -> FxHashMap<K, V> {
+    FxHashMap::with_capacity_and_hasher(n, Default::default())
+}
 
 /// Handle of an expression node in a [`Pool`].
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
@@ -166,7 +227,7 @@ impl LookupTable {
 #[derive(Clone, Debug, Default)]
 pub struct Pool {
     nodes: Vec<Node>,
-    map: HashMap<Node, E>,
+    map: FxHashMap<Node, E>,
     tables: Vec<LookupTable>,
     /// Slope tables created by [`Pool::diff`] for table nodes: table index -> slope table index.
     slope_tables: HashMap<u32, u32>,
@@ -507,21 +568,23 @@ impl Pool {
     }
 
     /// All nodes reachable from `roots`, in increasing id (topological) order.
+    ///
+    /// The cost is proportional to the number of nodes reached (a hash set marks them),
+    /// not to the size of the pool: compilation calls this once per symbol, derivative
+    /// and state, so a pool-sized mark vector would make it quadratic in the model size.
     pub fn reachable(&self, roots: &[E]) -> Vec<E> {
-        let mut seen = vec![false; self.nodes.len()];
+        let mut seen: FxHashSet<E> = FxHashSet::default();
         let mut stack: Vec<E> = Vec::new();
         let mut out = Vec::new();
         for &r in roots {
-            if !seen[r.index()] {
-                seen[r.index()] = true;
+            if seen.insert(r) {
                 stack.push(r);
             }
         }
         while let Some(e) = stack.pop() {
             out.push(e);
             for &c in self.children(e).as_slice() {
-                if !seen[c.index()] {
-                    seen[c.index()] = true;
+                if seen.insert(c) {
                     stack.push(c);
                 }
             }
@@ -565,7 +628,7 @@ impl Pool {
     /// Works bottom-up over the DAG, so shared nodes are rebuilt once.
     pub fn subst(&mut self, roots: &[E], f: &mut dyn FnMut(&mut Pool, Var) -> Option<E>) -> Vec<E> {
         let order = self.reachable(roots);
-        let mut map: HashMap<E, E> = HashMap::with_capacity(order.len());
+        let mut map: FxHashMap<E, E> = fx_map(order.len());
         for e in order {
             let n = self.node(e);
             let m = |x: E| map[&x];
@@ -631,7 +694,7 @@ impl Pool {
     /// Partial derivatives of several expressions with respect to one variable, sharing work.
     pub fn diff_many(&mut self, roots: &[E], v: Var) -> Vec<E> {
         let order = self.reachable(roots);
-        let mut d: HashMap<E, E> = HashMap::with_capacity(order.len());
+        let mut d: FxHashMap<E, E> = fx_map(order.len());
         let zero = self.c(0.0);
         let one = self.c(1.0);
         for e in order {
@@ -858,7 +921,7 @@ impl Pool {
     /// `val` gives each variable's value.
     pub fn eval_many(&self, roots: &[E], val: &dyn Fn(Var) -> f64) -> Vec<f64> {
         let order = self.reachable(roots);
-        let mut v: HashMap<E, f64> = HashMap::with_capacity(order.len());
+        let mut v: FxHashMap<E, f64> = fx_map(order.len());
         for e in order {
             let g = |x: E| v[&x];
             let r = match self.node(e) {

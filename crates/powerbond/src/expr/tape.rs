@@ -5,8 +5,9 @@
 //! parameters and constants form a prologue that runs once per parameter set
 //! ([`Tape::set_params`]); [`Tape::eval`] runs the rest.
 
-use super::{clamp, eval_f1, eval_f2, Func1, Func2, LookupTable, Node, Pool, Var, E};
-use std::collections::HashMap;
+use super::{
+    clamp, eval_f1, eval_f2, fx_map, Func1, Func2, FxHashMap, LookupTable, Node, Pool, Var, E,
+};
 
 /// One instruction; operands are slot indices.
 #[derive(Clone, Copy, Debug)]
@@ -18,6 +19,8 @@ enum Op {
     Input(u32),
     Loop(u32),
     Add(u32, u32),
+    Sub(u32, u32),
+    Neg(u32),
     Mul(u32, u32),
     Div(u32, u32),
     Pow(u32, u32),
@@ -54,7 +57,7 @@ impl Tape {
     pub fn new(pool: &Pool, outputs: &[E]) -> Result<Tape, TapeError> {
         let order = pool.reachable(outputs);
         // Which nodes depend on anything but parameters and constants?
-        let mut dynamic: HashMap<E, bool> = HashMap::with_capacity(order.len());
+        let mut dynamic: FxHashMap<E, bool> = fx_map(order.len());
         for &e in &order {
             let dynm = match pool.node(e) {
                 Node::Const(_) => false,
@@ -65,17 +68,52 @@ impl Tape {
             };
             dynamic.insert(e, dynm);
         }
+        // Peephole: `a + (-b)` (how the pool writes a - b) becomes one `Sub(a, b)`; a
+        // negation that is only used by such sums gets no instruction of its own.
+        let neg_of = |e: E| match pool.node(e) {
+            Node::F1(Func1::Neg, inner) => Some(inner),
+            _ => None,
+        };
+        let fused_sub = |e: E| -> Option<(E, E, E)> {
+            match pool.node(e) {
+                Node::Add(a, b) => match (neg_of(b), neg_of(a)) {
+                    (Some(ib), _) => Some((a, ib, b)),
+                    (None, Some(ia)) => Some((b, ia, a)),
+                    _ => None,
+                },
+                _ => None,
+            }
+        };
+        let mut uses: FxHashMap<E, u32> = fx_map(order.len());
+        let mut absorbed: FxHashMap<E, u32> = fx_map(16);
+        for &e in &order {
+            for &c in pool.children(e).as_slice() {
+                *uses.entry(c).or_insert(0) += 1;
+            }
+            if let Some((_, _, neg)) = fused_sub(e) {
+                *absorbed.entry(neg).or_insert(0) += 1;
+            }
+        }
+        for o in outputs {
+            *uses.entry(*o).or_insert(0) += 1;
+        }
+        let skipped = |e: E| -> bool {
+            neg_of(e).is_some()
+                && absorbed
+                    .get(&e)
+                    .is_some_and(|&k| uses.get(&e).copied().unwrap_or(0) == k)
+        };
         // Prologue first (it only depends on itself), then the dynamic part, each in
         // topological order.
-        let mut slot_of: HashMap<E, u32> = HashMap::with_capacity(order.len());
+        let mut slot_of: FxHashMap<E, u32> = fx_map(order.len());
         let mut ops = Vec::with_capacity(order.len());
         let mut tables: Vec<LookupTable> = Vec::new();
-        let mut table_map: HashMap<u32, u32> = HashMap::new();
+        let mut table_map: FxHashMap<u32, u32> = fx_map(4);
         let mut n_inputs = 0usize;
         let mut n_pre = 0;
         for phase in [false, true] {
             for &e in &order {
-                if dynamic[&e] != phase {
+                if dynamic[&e] != phase || skipped(e) {
                     continue;
                 }
                 let s = |x: E| slot_of[&x];
@@ -92,7 +130,11 @@ impl Tape {
                         Var::Unknown(i) => return Err(TapeError::UnresolvedUnknown(i)),
                         Var::Loop(i) => Op::Loop(i),
                     },
-                    Node::Add(a, b) => Op::Add(s(a), s(b)),
+                    Node::Add(a, b) => match fused_sub(e) {
+                        Some((x, y, _)) => Op::Sub(s(x), s(y)),
+                        None => Op::Add(s(a), s(b)),
+                    },
+                    Node::F1(Func1::Neg, a) => Op::Neg(s(a)),
                     Node::Mul(a, b) => Op::Mul(s(a), s(b)),
                     Node::Div(a, b) => Op::Div(s(a), s(b)),
                     Node::Pow(a, b) => match pool.as_const(b) {
@@ -154,7 +196,16 @@ impl Tape {
     /// whenever the parameters change.
     pub fn set_params(&mut self, params: &[f64]) {
         for k in 0..self.n_pre {
-            let v = self.exec(k, 0.0, &[], params, &[], &[]);
+            let v = exec(
+                &self.ops[k],
+                &self.slots,
+                &self.tables,
+                0.0,
+                &[],
+                params,
+                &[],
+                &[],
+            );
             self.slots[k] = v;
         }
     }
@@ -174,20 +225,33 @@ impl Tape {
         loops: &[f64],
         out: &mut [f64],
     ) {
-        for k in self.n_pre..self.ops.len() {
-            let v = self.exec(k, t, x, &[], inputs, loops);
-            self.slots[k] = v;
+        let slots = &mut self.slots[..self.ops.len()];
+        for (k, op) in self.ops.iter().enumerate().skip(self.n_pre) {
+            let v = exec(op, slots, &self.tables, t, x, &[], inputs, loops);
+            slots[k] = v;
         }
         for (o, &s) in out.iter_mut().zip(&self.outputs) {
             *o = self.slots[s as usize];
         }
     }
+}
 
-    #[inline(always)]
-    fn exec(&self, k: usize, t: f64, x: &[f64], p: &[f64], u: &[f64], z: &[f64]) -> f64 {
-        let s = &self.slots;
-        let g = |i: u32| s[i as usize];
-        match self.ops[k] {
+/// One instruction: its value from the slots written before it.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn exec(
+    op: &Op,
+    s: &[f64],
+    tables: &[LookupTable],
+    t: f64,
+    x: &[f64],
+    p: &[f64],
+    u: &[f64],
+    z: &[f64],
+) -> f64 {
+    let g = |i: u32| s[i as usize];
+    {
+        match *op {
             Op::Const(c) => c,
             Op::Time => t,
             Op::State(i) => x.get(i as usize).copied().unwrap_or(f64::NAN),
@@ -195,6 +259,8 @@ impl Tape {
             Op::Input(i) => u.get(i as usize).copied().unwrap_or(0.0),
             Op::Loop(i) => z.get(i as usize).copied().unwrap_or(f64::NAN),
             Op::Add(a, b) => g(a) + g(b),
+            Op::Sub(a, b) => g(a) - g(b),
+            Op::Neg(a) => -g(a),
             Op::Mul(a, b) => g(a) * g(b),
             Op::Div(a, b) => g(a) / g(b),
             Op::Pow(a, b) => g(a).powf(g(b)),
@@ -209,7 +275,7 @@ impl Tape {
                     g(b)
                 }
             }
-            Op::Table(t, a) => self.tables[t as usize].eval(g(a)),
+            Op::Table(t, a) => tables[t as usize].eval(g(a)),
         }
     }
 }
@@ -244,6 +310,29 @@ mod tests {
             _ => 0.0,
         });
         assert_eq!(direct, out[0]);
+    }
+
+    #[test]
+    fn differences_fuse_into_one_instruction_and_shared_negations_stay() {
+        let mut p = Pool::new();
+        let x = p.var(Var::State(0));
+        let y = p.var(Var::State(1));
+        let d = p.sub(x, y); // x + (-y): one Sub, no Neg
+        let mut tape = Tape::new(&p, &[d]).unwrap();
+        assert_eq!(tape.len(), 3); // x, y, x - y
+        tape.set_params(&[]);
+        let mut out = [0.0];
+        tape.eval(0.0, &[5.0, 3.0], &[], &mut out);
+        assert_eq!(out, [2.0]);
+        // -y also used on its own (and as an output): kept
+        let ny = p.neg(y);
+        let z = p.var(Var::State(2));
+        let m = p.mul(ny, z);
+        let mut tape = Tape::new(&p, &[d, m, ny]).unwrap();
+        tape.set_params(&[]);
+        let mut out = [0.0; 3];
+        tape.eval(0.0, &[5.0, 3.0, 2.0], &[], &mut out);
+        assert_eq!(out, [2.0, -6.0, -3.0]);
     }
 
     #[test]

@@ -385,6 +385,22 @@ impl Model {
         v
     }
 
+    /// The bonds of every element in one pass over the bonds: `bond_lists()[el]` equals
+    /// [`Model::bonds_of`]`(el)`. Use it in loops over all elements (linear, where calling
+    /// `bonds_of` per element is quadratic in the model size).
+    pub fn bond_lists(&self) -> Vec<Vec<(usize, usize)>> {
+        let mut v = vec![Vec::new(); self.elements.len()];
+        for (k, b) in self.bonds.iter().enumerate() {
+            if let Some(l) = v.get_mut(b.from) {
+                l.push((k, b.from_port));
+            }
+            if let Some(l) = v.get_mut(b.to) {
+                l.push((k, b.to_port));
+            }
+        }
+        v
+    }
+
     /// +1 when bond `b` points into element `el`, -1 when it points out of it.
     pub fn sign_into(&self, b: usize, el: usize) -> f64 {
         if self.bonds[b].to == el {

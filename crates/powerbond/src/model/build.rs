@@ -854,9 +854,10 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
     }
 
     // ---- element quantity names: X.e, X.f, (X.q | X.p), X.e1 ...
+    let bond_lists = ctx.model.bond_lists();
     for el in 0..ctx.model.elements.len() {
         let name = ctx.model.elements[el].name.clone();
-        let bl = ctx.model.bonds_of(el);
+        let bl = bond_lists[el].clone();
         match kinds[el] {
             Kind::Zero | Kind::One => {
                 if let Some(&(b, _)) = bl.first() {
@@ -958,7 +959,7 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
                 v
             })
         };
-        let bl = ctx.model.bonds_of(el);
+        let bl = bond_lists[el].clone();
         let (e_ref, f_ref) = if bl.len() == 1 && !k_is_junction(k) {
             (
                 ctx.names[&format!("{}.e", it.name)],

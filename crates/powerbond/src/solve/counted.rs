@@ -94,18 +94,27 @@ impl<'a> Counted<'a> {
     }
 }
 
-/// Spectral-radius estimate of df/dx at (t, x): 30 power iterations, the largest growth
-/// factor seen in the last 10 (robust to complex pairs, where the ratio oscillates).
-pub(crate) fn spectral_radius(sys: &dyn OdeSystem, t: f64, x: &[f64]) -> f64 {
-    let n = sys.n_states();
-    if n == 0 {
-        return 0.0;
-    }
+/// The Jacobian's pattern and values at (t, x), `None` when a value is not finite.
+pub(crate) fn jacobian_at(
+    sys: &dyn OdeSystem,
+    t: f64,
+    x: &[f64],
+) -> Option<(Vec<(usize, usize)>, Vec<f64>)> {
     let pattern = sys.jacobian_pattern();
     let mut vals = vec![0.0; pattern.len()];
     sys.jacobian(t, x, &mut vals);
     if vals.iter().any(|v| !v.is_finite()) {
-        return f64::INFINITY;
+        return None;
+    }
+    Some((pattern, vals))
+}
+
+/// Spectral-radius estimate of the sparse matrix (`pattern`, `vals`) of size `n`: 30 power
+/// iterations, the largest growth factor seen in the last 10 (robust to complex pairs,
+/// where the ratio oscillates).
+pub(crate) fn spectral_radius_of(n: usize, pattern: &[(usize, usize)], vals: &[f64]) -> f64 {
+    if n == 0 {
+        return 0.0;
     }
     let mut v: Vec<f64> = (0..n)
         .map(|i| 1.0 + 0.37 * ((i as f64) * 1.3).sin())
@@ -132,4 +141,47 @@ pub(crate) fn spectral_radius(sys: &dyn OdeSystem, t: f64, x: &[f64]) -> f64 {
         std::mem::swap(&mut v, &mut w);
     }
     est
+}
+
+/// Spectral-radius estimate of df/dx at (t, x) ([`spectral_radius_of`]); infinite when the
+/// Jacobian is not finite there.
+#[cfg(test)]
+pub(crate) fn spectral_radius(sys: &dyn OdeSystem, t: f64, x: &[f64]) -> f64 {
+    match jacobian_at(sys, t, x) {
+        Some((p, v)) => spectral_radius_of(sys.n_states(), &p, &v),
+        None => f64::INFINITY,
+    }
+}
+
+/// Lightly damped oscillatory 2x2 couplings of the Jacobian faster than `omega_min` (rad/s).
+///
+/// A pair of states (i, j) with `J_ij J_ji < 0` exchanges energy like a C and an I element
+/// on one bond: alone, it oscillates at `omega = sqrt(-J_ij J_ji)` with the decay rate
+/// `sigma = -(J_ii + J_jj) / 2`, damping ratio `zeta = sigma / omega`. Counted when
+/// `omega > omega_min` and `zeta < 0.3` (each unordered pair once). A lumped line of N
+/// segments has 2N - 1 such pairs; a valve spool or a mass on an oil column has one each.
+pub(crate) fn oscillatory_pairs(pattern: &[(usize, usize)], vals: &[f64], omega_min: f64) -> usize {
+    // pattern is sorted by (column, row)
+    let at = |r: usize, c: usize| -> f64 {
+        pattern
+            .binary_search_by_key(&(c, r), |&(pr, pc)| (pc, pr))
+            .map(|k| vals[k])
+            .unwrap_or(0.0)
+    };
+    let mut count = 0;
+    for (k, &(r, c)) in pattern.iter().enumerate() {
+        if r >= c {
+            continue;
+        }
+        let prod = vals[k] * at(c, r);
+        if !(prod < 0.0) {
+            continue;
+        }
+        let omega = (-prod).sqrt();
+        let sigma = -0.5 * (at(r, r) + at(c, c));
+        if omega > omega_min && sigma < 0.3 * omega {
+            count += 1;
+        }
+    }
+    count
 }

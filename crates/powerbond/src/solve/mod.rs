@@ -66,8 +66,9 @@ pub trait OdeSystem {
 /// Integration method.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Method {
-    /// Explicit when the Jacobian's spectral radius at `t0` says the problem is not stiff,
-    /// BDF otherwise (see [`choose_auto`]).
+    /// Tsit45 when the Jacobian's spectral radius at `t0` says the problem is not stiff,
+    /// else ESDIRK34 when it has many lightly damped stiff oscillatory pairs, else BDF (see
+    /// [`auto_choice`]). The default.
     Auto,
     /// Variable-order (1–5) BDF (`diffsol::Bdf`), for stiff problems.
     Bdf,
@@ -271,6 +272,8 @@ pub struct Solution {
     pub error: Option<SolveError>,
     /// The method actually used (resolves [`Method::Auto`]).
     pub method: Method,
+    /// With [`Method::Auto`]: what the choice was based on.
+    pub auto: Option<AutoChoice>,
 }
 
 /// Why a solve stopped early. Each names the time and the reason.
@@ -442,21 +445,82 @@ fn validate_pattern(n: usize, pattern: &[(usize, usize)]) -> Result<(), SolveErr
     Ok(())
 }
 
-/// The rule behind [`Method::Auto`]: estimate the spectral radius `ρ` of the Jacobian at `t0`
-/// by 30 power iterations; an explicit method is limited to steps `h ≲ 3/ρ`, while accuracy
-/// alone is expected to need about `N = 50 · rtol^(-1/5)` steps over the horizon. If
-/// `ρ · (t_end - t0) / N > 3` stability, not accuracy, would set the explicit step: the
-/// problem is called stiff and BDF is used; otherwise Tsit45. The estimate is taken at `t0`
+/// [`Method::Auto`] calls a problem stiff when `ρ (t_end - t0) / N_acc` exceeds this
+/// (see [`auto_choice`]; calibration in `docs/solvers.md`).
+pub const AUTO_STIFF_RATIO: f64 = 1.0;
+
+/// [`Method::Auto`] takes the L-stable one-step ESDIRK34 instead of BDF for a stiff problem
+/// with at least this many lightly damped stiff oscillatory pairs (see [`auto_choice`]).
+pub const AUTO_OSCILLATORY_PAIRS: usize = 32;
+
+/// What [`auto_choice`] measured at `t0` and the method it picked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AutoChoice {
+    /// Spectral radius `ρ` of df/dx at `t0` (1/s), by power iteration; infinite when the
+    /// Jacobian is not finite there.
+    pub spectral_radius: f64,
+    /// `ρ (t_end - t0) / N_acc` with `N_acc = 50 rtol^(-1/5)`: how many times more steps
+    /// an explicit method needs for stability than for accuracy (roughly).
+    pub stiffness: f64,
+    /// Lightly damped (ζ < 0.3) oscillatory state pairs of the Jacobian whose frequency is
+    /// itself in the stiff range (`ω (t_end - t0) / N_acc > AUTO_STIFF_RATIO`).
+    pub oscillatory_pairs: usize,
+    /// The method chosen.
+    pub method: Method,
+}
+
+/// The rule behind [`Method::Auto`], evaluated at `t0`:
+///
+/// 1. `ρ`, the spectral radius of the Jacobian, by 30 power iterations. An explicit method
+///    is stable for steps `h ≲ 3/ρ`; accuracy alone is expected to need about
+///    `N_acc = 50 · rtol^(-1/5)` steps over the horizon. The *stiffness* is
+///    `ρ (t_end - t0) / N_acc`.
+/// 2. Stiffness ≤ [`AUTO_STIFF_RATIO`]: Tsit45 ([`Method::Explicit`]).
+/// 3. Otherwise count the lightly damped oscillatory pairs (`J_ij J_ji < 0`, damping ratio
+///    below 0.3) whose own frequency is stiff. With [`AUTO_OSCILLATORY_PAIRS`] or more (a
+///    finely lumped hydraulic line, a chain of masses and springs) ESDIRK34: BDF orders 3 to
+///    5 are not A-stable near the imaginary axis and crawl there, the L-stable ESDIRK does
+///    not. Fewer: BDF.
+///
+/// A non-finite Jacobian at `t0` is treated as stiff (BDF). The estimate is taken at `t0`
 /// only, so a problem that becomes stiff later (Robertson) can be misjudged: pass
 /// [`Method::Bdf`] explicitly for such models.
-pub fn choose_auto(sys: &dyn OdeSystem, x0: &[f64], opts: &SolverOptions) -> Method {
-    let rho = counted::spectral_radius(sys, opts.t0, x0);
+pub fn auto_choice(sys: &dyn OdeSystem, x0: &[f64], opts: &SolverOptions) -> AutoChoice {
+    let n = sys.n_states();
+    let span = opts.t_end - opts.t0;
     let n_acc = 50.0 * opts.rtol.powf(-0.2);
-    if !rho.is_finite() || rho * (opts.t_end - opts.t0) / n_acc > 3.0 {
+    let Some((pattern, vals)) = counted::jacobian_at(sys, opts.t0, x0) else {
+        return AutoChoice {
+            spectral_radius: f64::INFINITY,
+            stiffness: f64::INFINITY,
+            oscillatory_pairs: 0,
+            method: Method::Bdf,
+        };
+    };
+    let rho = counted::spectral_radius_of(n, &pattern, &vals);
+    let stiffness = rho * span / n_acc;
+    let omega_min = AUTO_STIFF_RATIO * n_acc / span;
+    let oscillatory_pairs = counted::oscillatory_pairs(&pattern, &vals, omega_min);
+    let method = if !stiffness.is_finite() {
         Method::Bdf
-    } else {
+    } else if stiffness <= AUTO_STIFF_RATIO {
         Method::Explicit
+    } else if oscillatory_pairs >= AUTO_OSCILLATORY_PAIRS {
+        Method::Esdirk
+    } else {
+        Method::Bdf
+    };
+    AutoChoice {
+        spectral_radius: rho,
+        stiffness,
+        oscillatory_pairs,
+        method,
     }
+}
+
+/// The method [`Method::Auto`] resolves to for this problem ([`auto_choice`]).
+pub fn choose_auto(sys: &dyn OdeSystem, x0: &[f64], opts: &SolverOptions) -> Method {
+    auto_choice(sys, x0, opts).method
 }
 
 /// Integrate `sys` from `x0` over `[opts.t0, opts.t_end]`. Never panics on bad input: invalid
@@ -470,6 +534,7 @@ pub fn solve(sys: &dyn OdeSystem, x0: &[f64], opts: &SolverOptions) -> Solution 
         stats: SolverStats::default(),
         error: None,
         method: opts.method,
+        auto: None,
     };
     if let Err(e) = validate(sys, x0, opts) {
         sol.error = Some(e);
@@ -481,7 +546,12 @@ pub fn solve(sys: &dyn OdeSystem, x0: &[f64], opts: &SolverOptions) -> Solution 
         return sol;
     }
     let method = match opts.method {
-        Method::Auto => choose_auto(sys, x0, opts),
+        Method::Auto => {
+            let a = auto_choice(sys, x0, opts);
+            let m = a.method;
+            sol.auto = Some(a);
+            m
+        }
         m => m,
     };
     sol.method = method;
