@@ -250,33 +250,31 @@ fn exec(
     z: &[f64],
 ) -> f64 {
     let g = |i: u32| s[i as usize];
-    {
-        match *op {
-            Op::Const(c) => c,
-            Op::Time => t,
-            Op::State(i) => x.get(i as usize).copied().unwrap_or(f64::NAN),
-            Op::Param(i) => p.get(i as usize).copied().unwrap_or(f64::NAN),
-            Op::Input(i) => u.get(i as usize).copied().unwrap_or(0.0),
-            Op::Loop(i) => z.get(i as usize).copied().unwrap_or(f64::NAN),
-            Op::Add(a, b) => g(a) + g(b),
-            Op::Sub(a, b) => g(a) - g(b),
-            Op::Neg(a) => -g(a),
-            Op::Mul(a, b) => g(a) * g(b),
-            Op::Div(a, b) => g(a) / g(b),
-            Op::Pow(a, b) => g(a).powf(g(b)),
-            Op::Powi(a, n) => g(a).powi(n),
-            Op::F1(f, a) => eval_f1(f, g(a)),
-            Op::F2(f, a, b) => eval_f2(f, g(a), g(b)),
-            Op::Clamp(a, lo, hi) => clamp(g(a), g(lo), g(hi)),
-            Op::IfPos(c, a, b) => {
-                if g(c) > 0.0 {
-                    g(a)
-                } else {
-                    g(b)
-                }
+    match *op {
+        Op::Const(c) => c,
+        Op::Time => t,
+        Op::State(i) => x.get(i as usize).copied().unwrap_or(f64::NAN),
+        Op::Param(i) => p.get(i as usize).copied().unwrap_or(f64::NAN),
+        Op::Input(i) => u.get(i as usize).copied().unwrap_or(0.0),
+        Op::Loop(i) => z.get(i as usize).copied().unwrap_or(f64::NAN),
+        Op::Add(a, b) => g(a) + g(b),
+        Op::Sub(a, b) => g(a) - g(b),
+        Op::Neg(a) => -g(a),
+        Op::Mul(a, b) => g(a) * g(b),
+        Op::Div(a, b) => g(a) / g(b),
+        Op::Pow(a, b) => g(a).powf(g(b)),
+        Op::Powi(a, n) => g(a).powi(n),
+        Op::F1(f, a) => eval_f1(f, g(a)),
+        Op::F2(f, a, b) => eval_f2(f, g(a), g(b)),
+        Op::Clamp(a, lo, hi) => clamp(g(a), g(lo), g(hi)),
+        Op::IfPos(c, a, b) => {
+            if g(c) > 0.0 {
+                g(a)
+            } else {
+                g(b)
             }
-            Op::Table(t, a) => tables[t as usize].eval(g(a)),
         }
+        Op::Table(t, a) => tables[t as usize].eval(g(a)),
     }
 }
 

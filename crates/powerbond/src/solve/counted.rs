@@ -143,16 +143,6 @@ pub(crate) fn spectral_radius_of(n: usize, pattern: &[(usize, usize)], vals: &[f
     est
 }
 
-/// Spectral-radius estimate of df/dx at (t, x) ([`spectral_radius_of`]); infinite when the
-/// Jacobian is not finite there.
-#[cfg(test)]
-pub(crate) fn spectral_radius(sys: &dyn OdeSystem, t: f64, x: &[f64]) -> f64 {
-    match jacobian_at(sys, t, x) {
-        Some((p, v)) => spectral_radius_of(sys.n_states(), &p, &v),
-        None => f64::INFINITY,
-    }
-}
-
 /// Lightly damped oscillatory 2x2 couplings of the Jacobian faster than `omega_min` (rad/s).
 ///
 /// A pair of states (i, j) with `J_ij J_ji < 0` exchanges energy like a C and an I element
@@ -174,7 +164,7 @@ pub(crate) fn oscillatory_pairs(pattern: &[(usize, usize)], vals: &[f64], omega_
             continue;
         }
         let prod = vals[k] * at(c, r);
-        if !(prod < 0.0) {
+        if prod.is_nan() || prod >= 0.0 {
             continue;
         }
         let omega = (-prod).sqrt();
