@@ -94,12 +94,11 @@ impl<'a> Counted<'a> {
     }
 }
 
+/// A sparse matrix as its (row, col) pattern and the values at those entries.
+pub(crate) type SparseValues = (Vec<(usize, usize)>, Vec<f64>);
+
 /// The Jacobian's pattern and values at (t, x), `None` when a value is not finite.
-pub(crate) fn jacobian_at(
-    sys: &dyn OdeSystem,
-    t: f64,
-    x: &[f64],
-) -> Option<(Vec<(usize, usize)>, Vec<f64>)> {
+pub(crate) fn jacobian_at(sys: &dyn OdeSystem, t: f64, x: &[f64]) -> Option<SparseValues> {
     let pattern = sys.jacobian_pattern();
     let mut vals = vec![0.0; pattern.len()];
     sys.jacobian(t, x, &mut vals);
