@@ -1,7 +1,8 @@
 //! Running a compiled [`System`] and collecting its outputs.
 
 use crate::compile::System;
-use crate::solve::{solve, OdeSystem, SolveError, SolverOptions, SolverStats};
+use crate::solve::{solve, AutoChoice, Method, OdeSystem, SolveError, SolverOptions, SolverStats};
+use std::fmt::Write as _;
 use std::io::Write;
 
 impl OdeSystem for System {
@@ -45,6 +46,10 @@ pub struct SimResult {
     pub error: Option<SolveError>,
     /// Guard rails that held during the run (see [`crate::monitor`]); not failures.
     pub warnings: Vec<crate::monitor::Warning>,
+    /// The integration method actually used (what `auto` resolved to).
+    pub method: Method,
+    /// With `--solver auto`: the stiffness figures the choice was based on.
+    pub auto: Option<AutoChoice>,
 }
 
 impl SimResult {
@@ -70,10 +75,10 @@ impl SimResult {
         }
         s.push('\n');
         for (t, row) in self.t.iter().zip(&self.rows) {
-            s.push_str(&format!("{t}"));
+            // `write!` into the buffer formats in place (no String per value)
+            let _ = write!(s, "{t}");
             for v in row {
-                s.push(',');
-                s.push_str(&format!("{v}"));
+                let _ = write!(s, ",{v}");
             }
             s.push('\n');
         }
@@ -243,5 +248,7 @@ fn finish(sys: &System, sol: crate::solve::Solution) -> SimResult {
         states: sol.x,
         stats: sol.stats,
         error,
+        method: sol.method,
+        auto: sol.auto,
     }
 }
