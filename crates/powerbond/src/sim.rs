@@ -139,7 +139,7 @@ pub fn simulate(sys: &System, opts: &SolverOptions) -> SimResult {
 
 /// Simulate `sys` from the state `x0`.
 pub fn simulate_from(sys: &System, x0: &[f64], opts: &SolverOptions) -> SimResult {
-    finish(sys, solve(sys, x0, opts))
+    finish(sys, solve(sys, x0, opts), opts)
 }
 
 /// How far a running simulation has come, for a progress display.
@@ -217,7 +217,7 @@ pub fn simulate_with_progress(
         calls: std::cell::Cell::new(0),
         reached: std::cell::Cell::new(f64::NEG_INFINITY),
     };
-    let res = finish(sys, solve(&watched, x0, opts));
+    let res = finish(sys, solve(&watched, x0, opts), opts);
     hook(Progress {
         t0: opts.t0,
         t: res.t.last().copied().unwrap_or(opts.t0),
@@ -227,7 +227,7 @@ pub fn simulate_with_progress(
 }
 
 /// Outputs and the error of a finished solve.
-fn finish(sys: &System, sol: crate::solve::Solution) -> SimResult {
+fn finish(sys: &System, sol: crate::solve::Solution, opts: &SolverOptions) -> SimResult {
     let mut rows = Vec::with_capacity(sol.t.len());
     let mut out = vec![0.0; sys.output_names().len()];
     for (t, x) in sol.t.iter().zip(&sol.x) {
