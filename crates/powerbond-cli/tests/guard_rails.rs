@@ -125,7 +125,7 @@ fn relief_scenario_warns_of_cavitation_and_valve_saturation() {
     // u = 1 (the rated command) for 0.1 s: the underdamped spool overshoots past its
     // travel limit |x_v| = 1 (zeta 0.48 gives 18 % overshoot), so the valve saturates.
     let ix = col(&h, "x_v");
-    let data = first(&rows, |r| r[ix].abs() > 1.0).expect("x_v overshoots 1");
+    let data = first(&rows, |r| r[ix].abs() > 1.001).expect("x_v overshoots 1");
     let sat = find("valve.spool_limit").expect("spool limit warning");
     assert!(
         (sat.2 - data.0).abs() < 1e-12 && sat.3 == data.1,
@@ -163,7 +163,7 @@ fn step_scenario_warns_only_of_the_spool_overshoot() {
         assert!(r[ix] > 0.0 && r[ix] < 0.29, "{r:?}");
         assert!(r[iu].abs() <= 1.0, "{r:?}");
     }
-    match first(&rows, |r| r[iv].abs() > 1.0) {
+    match first(&rows, |r| r[iv].abs() > 1.001) {
         Some((t, n)) => {
             assert_eq!(w.len(), 1, "{w:?}");
             assert_eq!(w[0].1, "valve.spool_limit");

@@ -120,14 +120,26 @@ impl fmt::Display for Warning {
             "{}: {} (from t = {} s to t = {} s, {} of {} output instants; extreme {:.6e} {} limit {:.6e})",
             self.name,
             self.message,
-            self.first_t,
-            self.last_t,
+            short_time(self.first_t),
+            short_time(self.last_t),
             self.count,
             self.of,
             self.extreme,
             self.symbol,
             self.limit
         )
+    }
+}
+
+/// A time (s) for a message: at most 9 decimals (ns), trailing zeros dropped, so that an
+/// output instant like 0.013000000000000001 reads 0.013.
+fn short_time(t: f64) -> String {
+    let s = format!("{t:.9}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s.to_string()
     }
 }
 
@@ -233,4 +245,19 @@ fn energy_warning(
         }
     }
     w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short_time;
+
+    #[test]
+    fn times_in_messages_are_short() {
+        assert_eq!(short_time(0.013000000000000001), "0.013");
+        assert_eq!(short_time(0.0), "0");
+        assert_eq!(short_time(-0.0), "0");
+        assert_eq!(short_time(2.5), "2.5");
+        assert_eq!(short_time(1e-10), "0");
+        assert_eq!(short_time(0.1234567894), "0.123456789");
+    }
 }

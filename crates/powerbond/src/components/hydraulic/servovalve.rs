@@ -353,12 +353,14 @@ fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
     // Guard rails (warnings): the valve saturates.
     use crate::monitor::MonitorKind::Above;
     let spool = format!("abs({})", ex.q("x_v"));
+    // 1e-3 above the travel limit, so a spool that settles exactly at the limit (a rated
+    // command held) is not reported at every instant because of round-off.
     ex.monitor(
         "spool_limit",
         &spool,
         Above,
-        "1",
-        "the spool reached its travel limit (|x_v| > 1): the opening is clamped, the valve saturates",
+        "1.001",
+        "the spool went past its travel limit (|x_v| > 1.001): the opening is clamped, the valve saturates",
     );
     ex.monitor(
         "command_limit",
