@@ -299,3 +299,75 @@ fn energy_balance_residual_beyond_tolerance_warns() {
     assert!(!se.contains("warning"), "{se}");
     let _ = std::fs::remove_file(&f);
 }
+
+#[test]
+fn experiment_with_energy_checks_the_balance_in_the_run_summary() {
+    // The same undamped mass-spring as above, as an experiment with `energy = true`:
+    // RK4 at h = 0.2 s must put an energy_balance warning into the run summary and
+    // warnings.csv (its first instant where the residual is beyond the tolerance taken
+    // from the CSV's own columns); the default solver must not.
+    let dir = temp_path("energy-exp");
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let model = root().join("examples/mass_spring_damper.toml");
+    let write = |solver: &str| {
+        let text = format!(
+            "[experiment]\nname = \"msd-energy\"\nmodel = {:?}\nkind = \"time\"\n\n\
+             [set]\nb = \"0\"\nF = \"0\"\nx0 = \"0.1 m\"\n\n\
+             [simulation]\nt_end = 10.0\ndt_out = 0.2\nsolver = \"{solver}\"\nenergy = true\n",
+            model.display().to_string()
+        );
+        let f = dir.join("msd-energy.toml");
+        std::fs::write(&f, text).expect("write experiment");
+        f
+    };
+    let out = dir.join("out");
+    let f = write("rk4:0.2");
+    let o = run(&[
+        "run",
+        f.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+        "--no-plots",
+    ]);
+    let (so, se) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{so}\n{se}");
+    assert!(so.contains("warning: msd-energy: energy_balance:"), "{so}");
+    let w = warnings_csv(&out);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert_eq!(
+        (w[0].0.as_str(), w[0].1.as_str()),
+        ("msd-energy", "energy_balance")
+    );
+    let (h, rows) = csv(&out.join("msd-energy.csv"));
+    let (ie, ir) = (col(&h, "E_stored"), col(&h, "E_residual"));
+    // The stored energy falls (RK4 damps numerically) while nothing is dissipated.
+    let e0 = rows[0][ie];
+    assert!(
+        (e0 - 0.5 * 200.0 * 0.01).abs() < 1e-12,
+        "E_stored(0) = k x0^2 / 2"
+    );
+    assert!(rows.last().expect("rows")[ie] < 0.5 * e0);
+    // The first flagged instant: |residual| > max(1000 rtol, 1e-6) = 1e-6 (the model's
+    // rtol is 1e-10) times the largest energy so far; here that is E_stored(0).
+    let tol = 1e-6 * e0 + 1e-12;
+    let data_first = rows
+        .iter()
+        .find(|r| r[ir].abs() > tol)
+        .map(|r| r[0])
+        .expect("residual beyond the tolerance");
+    assert!((w[0].2 - data_first).abs() < 1e-12, "{w:?} vs {data_first}");
+    // Default solver: the balance closes, no warning.
+    let _ = std::fs::remove_dir_all(&out);
+    let f = write("auto");
+    let o = run(&[
+        "run",
+        f.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+        "--no-plots",
+    ]);
+    let (so, se) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{so}\n{se}");
+    assert!(!so.contains("warning"), "{so}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

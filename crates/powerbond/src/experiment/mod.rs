@@ -180,6 +180,10 @@ pub struct Experiment {
     pub atol: Option<f64>,
     /// Solver override.
     pub solver: Option<String>,
+    /// `[simulation] energy = true`: add the energy columns (E_stored, P_in, P_diss, E_in,
+    /// E_diss, E_residual) and check the energy balance (an `energy_balance` warning when
+    /// the residual exceeds the tolerance; see `docs/errors.md`).
+    pub energy: bool,
     /// Columns to keep (empty: all).
     pub columns: Vec<String>,
     /// Analysis.
@@ -364,6 +368,7 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
         rtol: None,
         atol: None,
         solver: None,
+        energy: false,
         columns: Vec::new(),
         kind: Kind::Time,
         plot: PlotSpec::default(),
@@ -423,13 +428,24 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
                             }
                             ex.solver = Some(s);
                         }
+                        "energy" => match vv.get_ref() {
+                            DeValue::Boolean(b) => ex.energy = *b,
+                            _ => {
+                                return Err(err(
+                                    &map,
+                                    vv.span().start,
+                                    ErrorKind::Type,
+                                    format!("{w} must be true or false"),
+                                ))
+                            }
+                        },
                         other => {
                             return Err(unknown(
                                 &map,
                                 kk.span().start,
                                 other,
                                 "[simulation]",
-                                "t_end, dt_out, rtol, atol, solver",
+                                "t_end, dt_out, rtol, atol, solver, energy",
                             ))
                         }
                     }
@@ -912,7 +928,7 @@ pub fn run_with_progress(
     let sys = compile(
         &model,
         &CompileOptions {
-            energy: false,
+            energy: ex.energy && matches!(ex.kind, Kind::Time),
             inputs,
         },
     )
