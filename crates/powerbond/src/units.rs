@@ -296,7 +296,7 @@ impl Dimension {
     fn checked_mul(self, o: Dimension) -> Option<Dimension> {
         let mut exps = [0i8; 7];
         for (i, e) in exps.iter_mut().enumerate() {
-            *e = self.exps[i].checked_add(o.exps[i])?;
+            *e = fit_exponent(i32::from(self.exps[i]) + i32::from(o.exps[i]))?;
         }
         Some(Dimension { exps })
     }
@@ -304,7 +304,7 @@ impl Dimension {
     fn checked_div(self, o: Dimension) -> Option<Dimension> {
         let mut exps = [0i8; 7];
         for (i, e) in exps.iter_mut().enumerate() {
-            *e = self.exps[i].checked_sub(o.exps[i])?;
+            *e = fit_exponent(i32::from(self.exps[i]) - i32::from(o.exps[i]))?;
         }
         Some(Dimension { exps })
     }
@@ -312,7 +312,7 @@ impl Dimension {
     fn checked_powi(self, n: i32) -> Option<Dimension> {
         let mut exps = [0i8; 7];
         for (i, e) in exps.iter_mut().enumerate() {
-            *e = i8::try_from(i32::from(self.exps[i]).checked_mul(n)?).ok()?;
+            *e = fit_exponent(i32::from(self.exps[i]).checked_mul(n)?)?;
         }
         Some(Dimension { exps })
     }
@@ -782,6 +782,17 @@ fn superscript_digit(c: char) -> Option<u32> {
 
 fn is_superscript_start(c: char) -> bool {
     matches!(c, '⁻' | '⁺') || superscript_digit(c).is_some()
+}
+
+/// A dimension exponent within +-MAX_EXPONENT, the range an exponent can be written in:
+/// so every parsed dimension's SI form (e.g. `s^-127`) reads back (`Pa^64` would give
+/// `s^-128`, which fits an i8 but cannot be written, and is refused).
+fn fit_exponent(e: i32) -> Option<i8> {
+    if e.abs() <= MAX_EXPONENT {
+        i8::try_from(e).ok()
+    } else {
+        None
+    }
 }
 
 fn finish_exponent(magnitude: Option<u64>, negative: bool, start: usize) -> Result<i32, UnitError> {
@@ -1586,6 +1597,12 @@ mod tests {
         );
         assert_eq!(err("1 (m^100)^100"), E::ExponentOutOfRange { offset: 9 });
         assert_eq!(err("1 m^100 m^100"), E::ExponentOutOfRange { offset: 8 });
+        // Found by the fuzzer: Pa^64 has s^-128, which fits an i8 but cannot be written
+        // back; dimension exponents stay within +-127 like written ones.
+        assert_eq!(err("1Pa^64"), E::ExponentOutOfRange { offset: 3 });
+        assert_eq!(err("1 s^-64 s^-64"), E::ExponentOutOfRange { offset: 8 });
+        assert!(parse_quantity("1 s^-127").is_ok());
+        assert!(parse_quantity("1 s^-64 s^-63").is_ok());
         assert_eq!(err("1 m^(2"), E::UnbalancedParen { offset: 4 });
         assert_eq!(err("1 (m"), E::UnbalancedParen { offset: 2 });
         assert_eq!(
