@@ -209,6 +209,7 @@ fn prepare(
         &CompileOptions {
             energy: false,
             inputs: inputs.to_vec(),
+            ..Default::default()
         },
     )
     .map_err(|e| bad_input(anyhow!("{}: {e}", model_place(&model))))?;

@@ -623,8 +623,14 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
     if a.stats {
         let s = &solution.stats;
         eprintln!(
-            "steps {} (rejected {}), rhs evaluations {}, Jacobians {}, LU factorisations {}, events {}",
-            s.steps, s.rejected_steps, s.rhs_evals, s.jac_evals, s.lu_factorizations, s.events
+            "steps {} (rejected {}), rhs evaluations {}, Jacobians {}, LU factorisations {}, events {} (restarts {})",
+            s.steps,
+            s.rejected_steps,
+            s.rhs_evals,
+            s.jac_evals,
+            s.lu_factorizations,
+            s.events,
+            s.restarts
         );
         match &solution.auto {
             Some(a) => eprintln!(

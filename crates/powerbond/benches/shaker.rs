@@ -179,8 +179,14 @@ fn ms(s: f64) -> String {
 
 fn stats_text(s: &SolverStats) -> String {
     format!(
-        "{} steps ({} rejected), {} rhs, {} jac, {} LU",
-        s.steps, s.rejected_steps, s.rhs_evals, s.jac_evals, s.lu_factorizations
+        "{} steps ({} rejected), {} rhs, {} jac, {} LU, {} events, {} restarts",
+        s.steps,
+        s.rejected_steps,
+        s.rhs_evals,
+        s.jac_evals,
+        s.lu_factorizations,
+        s.events,
+        s.restarts
     )
 }
 
@@ -511,13 +517,45 @@ fn main() {
     }
     if args.iter().any(|a| a == "--profile-step") {
         // one step-scenario run and nothing else, for `valgrind --tool=callgrind`
-        match load_experiment("step.toml").map(|(sys, opts)| simulate(&sys, &opts)) {
-            Ok(r) => println!("{}", stats_text(&r.stats)),
+        match load_experiment("step.toml").map(|(sys, opts)| (simulate(&sys, &opts), sys)) {
+            Ok((r, sys)) => println!(
+                "{}; {} roots; tapes {:?}",
+                stats_text(&r.stats),
+                sys.n_roots(),
+                sys.tape_sizes()
+            ),
             Err(e) => {
                 eprintln!("error: {e}");
                 std::process::exit(3);
             }
         }
+        return;
+    }
+    if args.iter().any(|a| a == "--profile-hand") {
+        // one run of the hand-written step ODE through the same BDF, for callgrind
+        match load_experiment("step.toml") {
+            Ok((_, opts)) => {
+                let p = Params::step();
+                let sol = solve(&HandOde::new(p.clone()), &p.initial(), &opts);
+                println!("{}", stats_text(&sol.stats));
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                std::process::exit(3);
+            }
+        }
+        return;
+    }
+    if args.iter().any(|a| a == "--compile-only") {
+        let cfg = Cfg {
+            quick: false,
+            reps: 5,
+        };
+        let mut table = Table::default();
+        if let Err(e) = compile_section(&cfg, &mut table) {
+            eprintln!("error: {e}");
+        }
+        table.print();
         return;
     }
     if args.iter().any(|a| a == "-h" || a == "--help") {
@@ -526,6 +564,8 @@ fn main() {
              usage: cargo bench -p powerbond --bench shaker [-- --quick]\n\n\
              --quick   smoke run: one repetition, short scaling runs\n\
              --profile-step   only one run of the step scenario (for callgrind)\n\
+             --profile-hand   only one run of the hand-written step ODE (for callgrind)\n\
+             --compile-only   only the model-compilation figures\n\
              Run bench/setup.sh first for the CVODE and scipy comparisons."
         );
         return;
@@ -567,6 +607,38 @@ fn cpu_name() -> String {
                 .map(|l| l.trim_start_matches([' ', '\t', ':']).to_string())
         })
         .unwrap_or_else(|| "unknown CPU".into())
+}
+
+/// Section 8: model text -> ready `System` for the full circuit and the N = 1000 hose line.
+fn compile_section(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
+    println!("== model compilation (read file, validate, causality, equations, Jacobian)");
+    {
+        let path = shaker_dir().join("full_circuit.toml");
+        let (t, sys) = timed(if cfg.quick { 1 } else { 5 }, || {
+            let text = std::fs::read_to_string(&path).map_err(|e| e.to_string())?;
+            compile_text("full_circuit.toml", &text, &[])
+        });
+        let sys = sys?;
+        table.add(
+            "compile full_circuit.toml",
+            format!("{} ({} states)", ms(t), sys.n_states()),
+            "<= 10 ms",
+            pass(t <= 10e-3),
+        );
+        let text = hose_line_text(1000)?;
+        let (t, sys) = timed(if cfg.quick { 1 } else { 3 }, || {
+            compile_text("hose_line.toml", &text, &[])
+        });
+        let sys = sys?;
+        table.add(
+            "compile hose_line.toml, N = 1000",
+            format!("{} ({} states)", ms(t), sys.n_states()),
+            "<= 200 ms",
+            pass(t <= 0.2),
+        );
+    }
+
+    Ok(())
 }
 
 fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
@@ -876,32 +948,7 @@ fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
     }
 
     // ---- 8. compilation, file -> ready System
-    println!("== model compilation (read file, validate, causality, equations, Jacobian)");
-    {
-        let path = shaker_dir().join("full_circuit.toml");
-        let (t, sys) = timed(if cfg.quick { 1 } else { 5 }, || {
-            let text = std::fs::read_to_string(&path).map_err(|e| e.to_string())?;
-            compile_text("full_circuit.toml", &text, &[])
-        });
-        let sys = sys?;
-        table.add(
-            "compile full_circuit.toml",
-            format!("{} ({} states)", ms(t), sys.n_states()),
-            "<= 10 ms",
-            pass(t <= 10e-3),
-        );
-        let text = hose_line_text(1000)?;
-        let (t, sys) = timed(if cfg.quick { 1 } else { 3 }, || {
-            compile_text("hose_line.toml", &text, &[])
-        });
-        let sys = sys?;
-        table.add(
-            "compile hose_line.toml, N = 1000",
-            format!("{} ({} states)", ms(t), sys.n_states()),
-            "<= 200 ms",
-            pass(t <= 0.2),
-        );
-    }
+    compile_section(cfg, table)?;
 
     // ---- 9. peak memory of a 10 s run
     println!("== peak memory: 10 s step run, 1 ms output, in a child process");

@@ -14,7 +14,7 @@ mod newton;
 mod resolve;
 mod system;
 
-pub use system::{CausalReport, EnergyColumns, LoopInfo, StrokeInfo, System};
+pub use system::{CausalReport, EnergyColumns, LoopInfo, StrokeInfo, System, TapeSizes};
 
 use crate::causality::{self, CausalBond, CausalNode, EffortSetter, NodeKind, RPreference};
 use crate::expr::{Pool, Var, E};
@@ -129,6 +129,11 @@ pub struct CompileOptions {
     /// Inputs for linearisation: names of source elements (their effort or flow gets an
     /// additive input u_k), signal blocks (their output gets u_k) or parameters.
     pub inputs: Vec<String>,
+    /// Evaluate the equations with the tape interpreter instead of native code
+    /// (Cranelift, feature `jit`). The results are the same; native code is several times
+    /// faster to evaluate and costs a few milliseconds to generate. Also set by the
+    /// environment variable `POWERBOND_INTERPRET=1`.
+    pub interpret: bool,
 }
 
 /// Compile a model into a [`System`].

@@ -40,6 +40,18 @@ pub(crate) struct LoopSolver {
 pub(crate) struct NoConvergence;
 
 impl LoopSolver {
+    /// Native code for the loop tapes (see [`crate::expr::tape::Tape::compile_native`]).
+    pub fn compile_native(&mut self) {
+        for t in [
+            &mut self.res,
+            &mut self.res_z,
+            &mut self.res_x,
+            &mut self.rhs_z,
+        ] {
+            t.compile_native();
+        }
+    }
+
     /// Build from the stacked residuals (unknowns `Var::Loop(0..m)`).
     pub fn new(
         pool: &mut Pool,

@@ -71,6 +71,10 @@ pub struct EnergyColumns {
     pub residual: usize,
 }
 
+/// Evaluations after which the Jacobian, output and monitor tapes compile themselves to
+/// native code (about twice the break-even point measured on the shaker's tapes).
+const NATIVE_AFTER: usize = 2000;
+
 struct Tapes {
     rhs: Tape,
     jac: Tape,
@@ -85,6 +89,21 @@ struct Tapes {
 }
 
 impl Tapes {
+    /// Native code for the tapes evaluated in every step (right-hand side, switching
+    /// functions, nonlinear loops) now, and for the others (Jacobian, outputs, monitors)
+    /// once they have been evaluated [`NATIVE_AFTER`] times: generating code costs about
+    /// as much as 1,000 interpreted evaluations.
+    fn compile_native(&mut self) {
+        self.rhs.compile_native();
+        self.roots.compile_native();
+        if let Some(l) = self.loops.as_mut() {
+            l.compile_native();
+        }
+        for t in [&mut self.jac, &mut self.out, &mut self.monitors] {
+            t.compile_native_after(NATIVE_AFTER);
+        }
+    }
+
     /// Solve the nonlinear loops at (t, x); false when they did not converge.
     fn solve_loops(&mut self, t: f64, x: &[f64]) -> bool {
         match self.loops.as_mut() {
@@ -456,14 +475,20 @@ pub(crate) fn build(
         time_event_exprs,
         energy,
         report,
-        tapes: RefCell::new(Tapes {
-            rhs: rhs_tape,
-            jac: jac_tape,
-            out: out_tape,
-            roots: root_tape,
-            energy: energy_tape,
-            monitors: monitor_tape,
-            loops: loop_solver,
+        tapes: RefCell::new({
+            let mut t = Tapes {
+                rhs: rhs_tape,
+                jac: jac_tape,
+                out: out_tape,
+                roots: root_tape,
+                energy: energy_tape,
+                monitors: monitor_tape,
+                loops: loop_solver,
+            };
+            if !opts.interpret && std::env::var_os("POWERBOND_INTERPRET").is_none_or(|v| v == "0") {
+                t.compile_native();
+            }
+            t
         }),
         input_vars: Vec::new(),
         stored_energy0: 0.0,
@@ -490,7 +515,35 @@ pub struct UnknownParam {
     pub known: String,
 }
 
+/// Instruction counts of a system's evaluation tapes (a measure of the cost of one
+/// evaluation, excluding the parameter-only prologue).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TapeSizes {
+    /// Right-hand side.
+    pub rhs: usize,
+    /// Jacobian entries.
+    pub jac: usize,
+    /// Switching functions.
+    pub roots: usize,
+    /// Output columns.
+    pub out: usize,
+    /// Whether the tapes run as native code (see [`super::CompileOptions::interpret`]).
+    pub native: bool,
+}
+
 impl System {
+    /// Instruction counts of the evaluation tapes.
+    pub fn tape_sizes(&self) -> TapeSizes {
+        let t = self.tapes.borrow();
+        TapeSizes {
+            rhs: t.rhs.dynamic_len(),
+            jac: t.jac.dynamic_len(),
+            roots: t.roots.dynamic_len(),
+            out: t.out.dynamic_len(),
+            native: t.rhs.is_native(),
+        }
+    }
+
     /// Number of states.
     pub fn n_states(&self) -> usize {
         self.state_names.len()

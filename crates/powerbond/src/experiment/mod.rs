@@ -930,6 +930,7 @@ pub fn run_with_progress(
         &CompileOptions {
             energy: ex.energy && matches!(ex.kind, Kind::Time),
             inputs,
+            ..Default::default()
         },
     )
     .map_err(|e| {

@@ -11,6 +11,8 @@
 //! ([printers](mod@print)), exact symbolic Jacobians ([`Pool::diff`]), sparsity patterns
 //! ([`Pool::state_deps`]) and a flat, allocation-free evaluator ([`tape::Tape`]).
 
+#[cfg(feature = "jit")]
+mod jit;
 pub mod parse;
 pub mod print;
 pub mod tape;
@@ -201,6 +203,9 @@ impl LookupTable {
         if n == 0 {
             return 0.0;
         }
+        if v.is_nan() {
+            return f64::NAN; // (also keeps the search below from an empty prefix)
+        }
         if v <= self.x[0] {
             return self.y[0];
         }
@@ -215,6 +220,9 @@ impl LookupTable {
     /// Slope dy/dx at v (0 outside the table).
     pub fn slope(&self, v: f64) -> f64 {
         let n = self.x.len();
+        if v.is_nan() {
+            return f64::NAN;
+        }
         if n < 2 || v < self.x[0] || v >= self.x[n - 1] {
             return 0.0;
         }

@@ -11,7 +11,7 @@ use super::{
 
 /// One instruction; operands are slot indices.
 #[derive(Clone, Copy, Debug)]
-enum Op {
+pub(crate) enum Op {
     Const(f64),
     Time,
     State(u32),
@@ -50,6 +50,21 @@ pub struct Tape {
     tables: Vec<LookupTable>,
     slots: Vec<f64>,
     n_inputs: usize,
+    /// Largest state index read + 1.
+    #[cfg_attr(not(feature = "jit"), allow(dead_code))]
+    need_x: usize,
+    /// Largest loop-unknown index read + 1.
+    #[cfg_attr(not(feature = "jit"), allow(dead_code))]
+    need_z: usize,
+    /// Native code of the dynamic part, when compiled ([`Tape::compile_native`]).
+    #[cfg(feature = "jit")]
+    native: Option<std::sync::Arc<super::jit::JitCode>>,
+    /// Evaluations so far, and after how many the tape compiles itself to native code
+    /// ([`Tape::compile_native_after`]).
+    #[cfg_attr(not(feature = "jit"), allow(dead_code))]
+    evals: usize,
+    #[cfg_attr(not(feature = "jit"), allow(dead_code))]
+    native_after: Option<usize>,
 }
 
 impl Tape {
@@ -162,6 +177,14 @@ impl Tape {
         }
         let outputs = outputs.iter().map(|e| slot_of[e]).collect();
         let slots = vec![f64::NAN; ops.len()];
+        let (mut need_x, mut need_z) = (0usize, 0usize);
+        for op in &ops {
+            match *op {
+                Op::State(i) => need_x = need_x.max(i as usize + 1),
+                Op::Loop(i) => need_z = need_z.max(i as usize + 1),
+                _ => {}
+            }
+        }
         Ok(Tape {
             ops,
             n_pre,
@@ -169,7 +192,71 @@ impl Tape {
             tables,
             slots,
             n_inputs,
+            need_x,
+            need_z,
+            #[cfg(feature = "jit")]
+            native: None,
+            evals: 0,
+            native_after: None,
         })
+    }
+
+    /// Compile the dynamic part into native code (Cranelift), which [`Tape::eval`] then
+    /// runs instead of the interpreter, with the same results. Returns whether native
+    /// code is in use: false without the `jit` feature, on a platform Cranelift does not
+    /// support, or if code generation failed (the tape stays interpreted).
+    pub fn compile_native(&mut self) -> bool {
+        #[cfg(feature = "jit")]
+        {
+            if self.native.is_none() {
+                self.native =
+                    super::jit::compile(&self.ops, self.n_pre, &self.outputs, self.tables.len())
+                        .map(std::sync::Arc::new);
+            }
+            self.native.is_some()
+        }
+        #[cfg(not(feature = "jit"))]
+        {
+            false
+        }
+    }
+
+    /// Compile to native code once the tape has been evaluated `evals` times (tiered:
+    /// a tape evaluated only at the output instants or for a few Jacobians is cheaper to
+    /// interpret than to compile, one that runs in every step is not).
+    pub fn compile_native_after(&mut self, evals: usize) {
+        self.native_after = Some(evals);
+    }
+
+    /// Whether [`Tape::eval`] runs native code.
+    pub fn is_native(&self) -> bool {
+        #[cfg(feature = "jit")]
+        {
+            self.native.is_some()
+        }
+        #[cfg(not(feature = "jit"))]
+        {
+            false
+        }
+    }
+
+    /// Evaluate with the interpreter even when native code exists (for checks).
+    pub fn eval_interpreted(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        inputs: &[f64],
+        loops: &[f64],
+        out: &mut [f64],
+    ) {
+        let slots = &mut self.slots[..self.ops.len()];
+        for (k, op) in self.ops.iter().enumerate().skip(self.n_pre) {
+            let v = exec(op, slots, &self.tables, t, x, &[], inputs, loops);
+            slots[k] = v;
+        }
+        for (o, &s) in out.iter_mut().zip(&self.outputs) {
+            *o = self.slots[s as usize];
+        }
     }
 
     /// Number of outputs.
@@ -180,6 +267,11 @@ impl Tape {
     /// Number of instructions (a measure of the evaluation cost).
     pub fn len(&self) -> usize {
         self.ops.len()
+    }
+
+    /// Number of instructions run per evaluation (without the parameter-only prologue).
+    pub fn dynamic_len(&self) -> usize {
+        self.ops.len() - self.n_pre
     }
 
     /// True when the tape has no instruction.
@@ -225,14 +317,40 @@ impl Tape {
         loops: &[f64],
         out: &mut [f64],
     ) {
-        let slots = &mut self.slots[..self.ops.len()];
-        for (k, op) in self.ops.iter().enumerate().skip(self.n_pre) {
-            let v = exec(op, slots, &self.tables, t, x, &[], inputs, loops);
-            slots[k] = v;
+        #[cfg(feature = "jit")]
+        if let Some(after) = self.native_after {
+            self.evals += 1;
+            if self.evals >= after {
+                self.native_after = None;
+                self.compile_native();
+            }
         }
-        for (o, &s) in out.iter_mut().zip(&self.outputs) {
-            *o = self.slots[s as usize];
+        #[cfg(feature = "jit")]
+        if let Some(code) = &self.native {
+            if x.len() >= self.need_x
+                && inputs.len() >= self.n_inputs
+                && loops.len() >= self.need_z
+                && out.len() >= self.outputs.len()
+            {
+                // SAFETY: the slots hold the prologue (`slots.len() == ops.len()`), the
+                // lengths of x, inputs, loops and out were checked against what the code
+                // reads and writes just above, and the tables are this tape's.
+                #[allow(unsafe_code)]
+                unsafe {
+                    code.call(
+                        self.slots.as_ptr(),
+                        t,
+                        x.as_ptr(),
+                        inputs.as_ptr(),
+                        loops.as_ptr(),
+                        self.tables.as_ptr(),
+                        out.as_mut_ptr(),
+                    );
+                }
+                return;
+            }
         }
+        self.eval_interpreted(t, x, inputs, loops, out);
     }
 }
 
@@ -341,5 +459,155 @@ mod tests {
             Tape::new(&p, &[z]).unwrap_err(),
             TapeError::UnresolvedUnknown(3)
         );
+    }
+
+    /// Deterministic xorshift generator (no seed files, no extra dependency).
+    #[cfg(feature = "jit")]
+    struct Rng(u64);
+
+    #[cfg(feature = "jit")]
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+        fn below(&mut self, n: usize) -> usize {
+            (self.next() % n as u64) as usize
+        }
+        fn value(&mut self) -> f64 {
+            const SPECIAL: [f64; 9] = [0.0, -0.0, 1.0, -1.0, 0.5, 1e-300, 1e300, 2.0, -3.0];
+            match self.below(8) {
+                0 => SPECIAL[self.below(SPECIAL.len())],
+                1 => f64::NAN,
+                2 => f64::INFINITY * if self.below(2) == 0 { 1.0 } else { -1.0 },
+                _ => ((self.next() >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 20.0,
+            }
+        }
+    }
+
+    /// Same value, or both NaN; the sign of a zero (and so of an infinity divided by
+    /// it) may differ where IEEE leaves it open (`max(-0, +0)`).
+    #[cfg(feature = "jit")]
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits()
+            || (a.is_nan() && b.is_nan())
+            || a == b
+            || (a.abs() == b.abs() && (a == 0.0 || a.is_infinite()))
+    }
+
+    /// Native code computes what the interpreter computes, on random expression DAGs
+    /// over every instruction kind, at random points including zeros, infinities and NaN.
+    #[cfg(feature = "jit")]
+    #[test]
+    fn jit_matches_interpreter() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let f1s = [
+            Func1::Neg,
+            Func1::Sin,
+            Func1::Cos,
+            Func1::Tan,
+            Func1::Exp,
+            Func1::Ln,
+            Func1::Sqrt,
+            Func1::Abs,
+            Func1::Sign,
+            Func1::Tanh,
+            Func1::Atan,
+            Func1::Asin,
+            Func1::Acos,
+            Func1::Sinh,
+            Func1::Cosh,
+            Func1::Step,
+        ];
+        let f2s = [Func2::Max, Func2::Min, Func2::Atan2, Func2::Sroot];
+        let mut checked = 0usize;
+        for _graph in 0..300 {
+            let mut p = Pool::new();
+            let table = p.add_table(LookupTable {
+                x: vec![-1.0, 0.0, 2.0, 5.0],
+                y: vec![3.0, -1.0, 0.5, 4.0],
+            });
+            let mut nodes: Vec<E> = Vec::new();
+            for i in 0..4 {
+                nodes.push(p.var(Var::State(i)));
+            }
+            for i in 0..3 {
+                nodes.push(p.var(Var::Param(i)));
+            }
+            nodes.push(p.time());
+            nodes.push(p.var(Var::Input(0)));
+            nodes.push(p.var(Var::Loop(0)));
+            for _ in 0..3 {
+                let v = rng.value();
+                nodes.push(p.c(v));
+            }
+            for _ in 0..40 {
+                let a = nodes[rng.below(nodes.len())];
+                let b = nodes[rng.below(nodes.len())];
+                let c = nodes[rng.below(nodes.len())];
+                let e = match rng.below(12) {
+                    0 => p.add(a, b),
+                    1 => p.sub(a, b),
+                    2 => p.mul(a, b),
+                    3 => p.div(a, b),
+                    4 => p.pow(a, b),
+                    5 => p.powf(a, rng.below(13) as f64 - 6.0),
+                    6 => p.f1(f1s[rng.below(f1s.len())], a),
+                    7 => p.f2(f2s[rng.below(f2s.len())], a, b),
+                    8 => p.clamp(a, b, c),
+                    9 => p.if_pos(a, b, c),
+                    10 => p.table_lookup(table, a),
+                    _ => p.powf(a, 0.5 * rng.below(7) as f64),
+                };
+                nodes.push(e);
+            }
+            let outs: Vec<E> = (0..8).map(|_| nodes[rng.below(nodes.len())]).collect();
+            let mut tape = Tape::new(&p, &outs).unwrap();
+            let params: Vec<f64> = (0..3).map(|_| rng.value()).collect();
+            tape.set_params(&params);
+            assert!(tape.compile_native(), "no native code on this platform");
+            for _point in 0..20 {
+                let x: Vec<f64> = (0..4).map(|_| rng.value()).collect();
+                let (t, u, z) = (rng.value(), [rng.value()], [rng.value()]);
+                let mut native = vec![0.0; outs.len()];
+                let mut interp = vec![0.0; outs.len()];
+                tape.eval_with_loops(t, &x, &u, &z, &mut native);
+                tape.eval_interpreted(t, &x, &u, &z, &mut interp);
+                for k in 0..outs.len() {
+                    assert!(
+                        same(native[k], interp[k]),
+                        "output {k}: native {} vs interpreted {} at t={t}, x={x:?}, u={u:?}, \
+                         z={z:?}, p={params:?}\n{}",
+                        native[k],
+                        interp[k],
+                        super::super::print::to_text(&p, outs[k])
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 300 * 20 * 8);
+    }
+
+    /// Too short a state vector falls back to the interpreter (no read past the end).
+    #[cfg(feature = "jit")]
+    #[test]
+    fn native_code_never_reads_past_short_inputs() {
+        let mut p = Pool::new();
+        let x3 = p.var(Var::State(3));
+        let u = p.var(Var::Input(0));
+        let e = p.add(x3, u);
+        let mut tape = Tape::new(&p, &[e]).unwrap();
+        tape.set_params(&[]);
+        assert!(tape.compile_native());
+        let mut out = [0.0];
+        tape.eval(0.0, &[1.0, 2.0, 3.0, 4.0], &[0.5], &mut out);
+        assert_eq!(out, [4.5]);
+        tape.eval(0.0, &[1.0], &[0.5], &mut out); // x[3] missing: NaN, as interpreted
+        assert!(out[0].is_nan());
+        tape.eval(0.0, &[1.0, 2.0, 3.0, 4.0], &[], &mut out); // no input: 0
+        assert_eq!(out, [4.0]);
     }
 }

@@ -54,6 +54,10 @@ pub(crate) struct Ctx<'c, 's> {
     g_new: Vec<f64>,
     g_tmp: Vec<f64>,
     x_tmp: Vec<f64>,
+    f_a: Vec<f64>,
+    f_b: Vec<f64>,
+    /// Roots that changed sign in the last step: (located time, bracket start, index).
+    crossings: Vec<(f64, f64, usize)>,
 }
 
 pub(crate) fn run(
@@ -101,6 +105,9 @@ pub(crate) fn run(
         g_new: vec![0.0; nr],
         g_tmp: vec![0.0; nr],
         x_tmp: vec![0.0; n],
+        f_a: vec![0.0; n],
+        f_b: vec![0.0; n],
+        crossings: Vec::with_capacity(nr),
     };
     // output at t0
     sol.t.push(opts.t0);
@@ -119,7 +126,10 @@ pub(crate) fn run(
         };
         match seg {
             Ok(SegEnd::Done) => break Ok(()),
-            Ok(SegEnd::Restart) => continue,
+            Ok(SegEnd::Restart) => {
+                sol.stats.restarts += 1;
+                continue;
+            }
             Err(e) => break Err(e),
         }
     };
@@ -189,7 +199,7 @@ impl Ctx<'_, '_> {
     }
 
     /// Illinois regula falsi on `[a, b]` with `ga != 0` and `gb` of the other sign (or zero);
-    /// returns the right end of the final bracket (a point where the sign has changed).
+    /// returns the final bracket `(a, b)`: `b` is a point where the sign has changed.
     fn locate(
         &mut self,
         st: &dyn Stepper,
@@ -198,7 +208,7 @@ impl Ctx<'_, '_> {
         mut ga: f64,
         mut b: f64,
         mut gb: f64,
-    ) -> Result<f64, SolveError> {
+    ) -> Result<(f64, f64), SolveError> {
         let tol = 1e-12 * a.abs().max(b.abs()).max(b - a).max(f64::MIN_POSITIVE);
         let mut side = 0i8;
         for it in 0..300 {
@@ -235,7 +245,40 @@ impl Ctx<'_, '_> {
                 side = 1;
             }
         }
-        Ok(b)
+        Ok((a, b))
+    }
+
+    /// Whether the right-hand side is continuous across a located root: evaluated on the
+    /// interpolant at both ends `a < b` of the final bracket (about 1e-12 apart), every
+    /// component changes by at most `1e-6` of its scale (the larger of its two values and
+    /// its mean rate over the step, `|x_new - x_prev| / h`). A kink (`abs`, `min`, `max`,
+    /// `clamp`, `sign(q) sqrt|q|`) passes and needs no restart: the step that crossed it
+    /// was accepted by the error control. A jump (a relay, a `step`, an `if` with
+    /// different branches) fails, and the integrator restarts there.
+    fn continuous_across(
+        &mut self,
+        st: &dyn Stepper,
+        a: f64,
+        b: f64,
+        h: f64,
+        x_prev: &[f64],
+        x_new: &[f64],
+    ) -> Result<bool, SolveError> {
+        let converged = b - a <= 1e-6 * h || b - a <= 4e-12 * a.abs().max(b.abs());
+        if !converged {
+            return Ok(false); // the bracket did not shrink: do not guess
+        }
+        let n = self.x_tmp.len();
+        st.interpolate(a, &mut self.x_tmp)?;
+        self.c.rhs(a, &self.x_tmp, &mut self.f_a);
+        st.interpolate(b, &mut self.x_tmp)?;
+        self.c.rhs(b, &self.x_tmp, &mut self.f_b);
+        Ok((0..n).all(|k| {
+            let (fa, fb) = (self.f_a[k], self.f_b[k]);
+            let rate = (x_new[k] - x_prev[k]).abs() / h;
+            let scale = fa.abs().max(fb.abs()).max(rate);
+            fa.is_finite() && fb.is_finite() && (fb - fa).abs() <= 1e-6 * scale
+        }))
     }
 
     /// Run one segment with a freshly started stepper (at `self.t`, `self.x`).
@@ -247,6 +290,7 @@ impl Ctx<'_, '_> {
         let n = self.x.len();
         let nr = self.nr;
         let mut x_new = vec![0.0; n];
+        let mut x_prev = self.x.clone();
         let (steps0, rej0, lu0) = (self.steps, self.rejected, self.lu);
         if nr > 0 {
             self.c.sys.roots(self.t, &self.x, &mut self.g_prev);
@@ -279,23 +323,35 @@ impl Ctx<'_, '_> {
                     h: t_new - t_prev,
                 });
             }
-            // root events
+            // root events, in time order: a crossing with a continuous right-hand side is
+            // recorded and stepped over; the first one with a jump restarts the integrator
             if nr > 0 {
                 self.c.sys.roots(t_new, &x_new, &mut self.g_new);
-                let mut first: Option<(f64, usize)> = None;
+                self.crossings.clear();
                 for i in 0..nr {
                     let (gp, gn) = (self.g_prev[i], self.g_new[i]);
                     if !gn.is_finite() {
                         return Err(SolveError::NonFinite { t: t_new, index: i });
                     }
                     if self.armed[i] && gp != 0.0 && (gn == 0.0 || (gn > 0.0) != (gp > 0.0)) {
-                        let te = self.locate(st, i, t_prev, gp, t_new, gn)?;
-                        if first.is_none_or(|(t0, _)| te < t0) {
-                            first = Some((te, i));
-                        }
+                        let (ta, te) = self.locate(st, i, t_prev, gp, t_new, gn)?;
+                        self.crossings.push((te, ta, i));
                     }
                 }
-                if let Some((te, i)) = first {
+                self.crossings
+                    .sort_by(|p, q| p.0.total_cmp(&q.0).then(p.2.cmp(&q.2)));
+                let h = t_new - t_prev;
+                let mut jump = None;
+                for k in 0..self.crossings.len() {
+                    let (te, ta, i) = self.crossings[k];
+                    if self.continuous_across(st, ta, te, h, &x_prev, &x_new)? {
+                        sol.events.push((te, i));
+                    } else {
+                        jump = Some((te, i));
+                        break;
+                    }
+                }
+                if let Some((te, i)) = jump {
                     let mut xe = vec![0.0; n];
                     if te == t_new {
                         xe.copy_from_slice(&x_new);
@@ -339,6 +395,7 @@ impl Ctx<'_, '_> {
                 std::mem::swap(&mut self.g_prev, &mut self.g_new);
             }
             self.emit(st, sol, t_new, &x_new)?;
+            x_prev.copy_from_slice(&x_new);
             if reached || t_new >= stop {
                 self.t = stop;
                 self.x.copy_from_slice(&x_new);

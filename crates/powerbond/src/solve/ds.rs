@@ -9,6 +9,7 @@
 //! (faer CSC, sparse LU). `diffsol`'s own root finder is not used: the driver locates roots
 //! on `diffsol`'s interpolant.
 
+use std::cell::RefCell;
 use std::marker::PhantomData;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -162,11 +163,13 @@ fn from_diffsol(e: DiffsolError, t: f64, h: f64) -> SolveError {
     }
 }
 
-struct DsStepper<'a, Eqn, S> {
+struct DsStepper<'a, Eqn: OdeEquations, S> {
     solver: S,
     n: usize,
     h_max: Option<f64>,
     stop_set: f64,
+    /// Reused interpolation result (no allocation per output instant).
+    scratch: RefCell<Option<Eqn::V>>,
     _eqn: PhantomData<&'a Eqn>,
 }
 
@@ -181,6 +184,7 @@ where
             n,
             h_max,
             stop_set: f64::NAN,
+            scratch: RefCell::new(None),
             _eqn: PhantomData,
         }
     }
@@ -196,8 +200,10 @@ where
     }
 
     fn x(&self, out: &mut [f64]) {
-        let y = self.solver.state().y.clone_as_vec();
-        out.copy_from_slice(&y[..self.n]);
+        let y = self.solver.state().y;
+        for (i, o) in out.iter_mut().enumerate().take(self.n) {
+            *o = y.get_index(i);
+        }
     }
 
     fn step(&mut self, stop: f64) -> Result<bool, SolveError> {
@@ -226,12 +232,25 @@ where
     }
 
     fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<(), SolveError> {
-        let v = self
-            .solver
-            .interpolate(t)
-            .map_err(|e| from_diffsol(e, t, 0.0))?;
-        let v = v.clone_as_vec();
-        out.copy_from_slice(&v[..self.n]);
+        let mut scratch = self.scratch.borrow_mut();
+        match scratch.as_mut() {
+            Some(v) => self
+                .solver
+                .interpolate_inplace(t, v)
+                .map_err(|e| from_diffsol(e, t, 0.0))?,
+            None => {
+                let v = self
+                    .solver
+                    .interpolate(t)
+                    .map_err(|e| from_diffsol(e, t, 0.0))?;
+                *scratch = Some(v);
+            }
+        }
+        if let Some(v) = scratch.as_ref() {
+            for (i, o) in out.iter_mut().enumerate().take(self.n) {
+                *o = v.get_index(i);
+            }
+        }
         Ok(())
     }
 

@@ -255,6 +255,10 @@ pub struct SolverStats {
     pub lu_factorizations: usize,
     /// Located root events.
     pub events: usize,
+    /// Integrator restarts: at root events across which the right-hand side jumps, and
+    /// at time events. Root events across which it is continuous (kinks such as `abs`,
+    /// `min`, `max`, `clamp`) are recorded without a restart.
+    pub restarts: usize,
 }
 
 /// Result of [`solve`].
@@ -447,7 +451,7 @@ fn validate_pattern(n: usize, pattern: &[(usize, usize)]) -> Result<(), SolveErr
 
 /// [`Method::Auto`] calls a problem stiff when `ρ (t_end - t0) / N_acc` exceeds this
 /// (see [`auto_choice`]; calibration in `docs/solvers.md`).
-pub const AUTO_STIFF_RATIO: f64 = 1.0;
+pub const AUTO_STIFF_RATIO: f64 = 1.5;
 
 /// [`Method::Auto`] takes the L-stable one-step ESDIRK34 instead of BDF for a stiff problem
 /// with at least this many lightly damped stiff oscillatory pairs (see [`auto_choice`]).
