@@ -515,9 +515,17 @@ fn main() {
         }
         return;
     }
-    if args.iter().any(|a| a == "--profile-step") {
-        // one step-scenario run and nothing else, for `valgrind --tool=callgrind`
-        match load_experiment("step.toml").map(|(sys, opts)| (simulate(&sys, &opts), sys)) {
+    if let Some(k) = args.iter().position(|a| a == "--profile-step") {
+        // one step-scenario run and nothing else, for `valgrind --tool=callgrind`; an
+        // optional solver name after the flag replaces the file's (auto)
+        let method: Option<Method> = args.get(k + 1).and_then(|m| m.parse().ok());
+        let run = |(sys, mut opts): (System, SolverOptions)| {
+            if let Some(m) = method {
+                opts.method = m;
+            }
+            (simulate(&sys, &opts), sys)
+        };
+        match load_experiment("step.toml").map(run) {
             Ok((r, sys)) => println!(
                 "{}; {} roots; tapes {:?}",
                 stats_text(&r.stats),
@@ -531,14 +539,45 @@ fn main() {
         }
         return;
     }
-    if args.iter().any(|a| a == "--profile-hand") {
-        // one run of the hand-written step ODE through the same BDF, for callgrind
+    if let Some(k) = args.iter().position(|a| a == "--profile-hand") {
+        // one run of the hand-written step ODE, for callgrind (solver as --profile-step)
+        let method: Option<Method> = args.get(k + 1).and_then(|m| m.parse().ok());
         match load_experiment("step.toml") {
-            Ok((_, opts)) => {
+            Ok((_, mut opts)) => {
+                if let Some(m) = method {
+                    opts.method = m;
+                }
                 let p = Params::step();
                 let sol = solve(&HandOde::new(p.clone()), &p.initial(), &opts);
                 println!("{}", stats_text(&sol.stats));
             }
+            Err(e) => {
+                eprintln!("error: {e}");
+                std::process::exit(3);
+            }
+        }
+        return;
+    }
+    if let Some(k) = args.iter().position(|a| a == "--profile-hose") {
+        // one 20 ms run of the hose line with N segments (default 100), for callgrind
+        let n: usize = args.get(k + 1).and_then(|v| v.parse().ok()).unwrap_or(100);
+        let run = || -> Result<String, String> {
+            let (_, opts) = load_experiment("step.toml")?;
+            let sys = compile_text("hose_line.toml", &hose_line_text(n)?, &[])?;
+            let opts = SolverOptions {
+                t_end: 0.02,
+                ..opts
+            };
+            let sol = solve(&sys, sys.x0(), &opts);
+            Ok(format!(
+                "N = {n}: {} states, {}: {}",
+                sys.n_states(),
+                sol.method,
+                stats_text(&sol.stats)
+            ))
+        };
+        match run() {
+            Ok(s) => println!("{s}"),
             Err(e) => {
                 eprintln!("error: {e}");
                 std::process::exit(3);
@@ -563,9 +602,10 @@ fn main() {
             "powerbond speed benchmark (docs/performance.md)\n\n\
              usage: cargo bench -p powerbond --bench shaker [-- --quick]\n\n\
              --quick   smoke run: one repetition, short scaling runs\n\
-             --profile-step   only one run of the step scenario (for callgrind)\n\
-             --profile-hand   only one run of the hand-written step ODE (for callgrind)\n\
+             --profile-step [SOLVER]   only one run of the step scenario (for callgrind)\n\
+             --profile-hand [SOLVER]   only one run of the hand-written step ODE\n\
              --compile-only   only the model-compilation figures\n\
+             --profile-hose N   only one 20 ms run of the hose line with N segments\n\
              Run bench/setup.sh first for the CVODE and scipy comparisons."
         );
         return;
@@ -646,37 +686,52 @@ fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
     // ---- 1. the shaker scenarios
     println!("== shaker scenarios (rtol, atol and solver of the files; output every 1 ms)");
     let mut scen = Vec::new();
+    let mut auto_times = Vec::new();
     for (name, file) in [
         ("step", "step.toml"),
         ("sine", "sine.toml"),
         ("full-circuit", "full-circuit.toml"),
     ] {
         let (sys, opts) = load_experiment(file)?;
-        let (t_sim, r) = timed(reps, || simulate(&sys, &opts));
-        if let Some(e) = &r.error {
+        // as a user runs it: the file's settings (solver auto), with the output columns
+        let (t_auto_sim, r_auto) = timed(reps, || simulate(&sys, &opts));
+        if let Some(e) = &r_auto.error {
             return Err(format!("{name}: {e}"));
         }
-        // the solve alone (states on the output grid), as the hand-written, CVODE and
-        // scipy runs are timed; the ratios below use it
-        let (t, _) = timed(reps, || solve(&sys, sys.x0(), &opts));
+        let (t_auto, _) = timed(reps, || solve(&sys, sys.x0(), &opts));
         table.add(
-            &format!("{name}: time ({}, rtol {:e})", opts.method, opts.rtol),
+            &format!(
+                "{name}: time (auto = {}, rtol {:e})",
+                r_auto.method, opts.rtol
+            ),
             format!(
                 "{} solve, {} with the output columns ({} states)",
-                ms(t),
-                ms(t_sim),
+                ms(t_auto),
+                ms(t_auto_sim),
                 sys.n_states()
             ),
             "-",
             "info",
         );
+        // BDF, the integrator of the hand-written, CVODE and scipy comparisons; the solve
+        // alone (states on the output grid), as those runs are timed
+        let opts = SolverOptions {
+            method: Method::Bdf,
+            ..opts
+        };
+        let r = simulate(&sys, &opts);
+        if let Some(e) = &r.error {
+            return Err(format!("{name} (bdf): {e}"));
+        }
+        let (t, _) = timed(reps, || solve(&sys, sys.x0(), &opts));
         table.add(
-            &format!("{name}: solver work"),
-            stats_text(&r.stats),
+            &format!("{name}: time (bdf)"),
+            format!("{} solve; {}", ms(t), stats_text(&r.stats)),
             "-",
             "info",
         );
         scen.push((name, sys, opts, t, r));
+        auto_times.push((t_auto, r_auto.method, sim_final(&r_auto)));
     }
 
     // ---- 2. the hand-written ODE through the same integrator
@@ -748,30 +803,51 @@ fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
                     e.get("jacobian").unwrap_or("?"),
                     same.0
                 );
-                let ratio = t_pb / e.seconds;
-                let verdict = if !same.1 {
-                    "FAIL (trajectories differ)"
-                } else if ratio <= 0.5 {
-                    "pass"
-                } else if ratio <= 1.0 {
-                    "FAIL (but < 1.0)"
-                } else {
-                    "FAIL"
+                let verdict = |ratio: f64| {
+                    if !same.1 {
+                        "FAIL (trajectories differ)"
+                    } else if ratio <= 0.5 {
+                        "pass"
+                    } else if ratio <= 1.0 {
+                        "FAIL (but < 1.0)"
+                    } else {
+                        "FAIL"
+                    }
                 };
+                let within = |ok: bool| if ok { "within bounds" } else { "OUT of bounds" };
+                // as a user runs it (the default solver, auto), and method for method
+                let (t_auto, m_auto, final_auto) = auto_times[k];
+                let same_auto = match (ext_final(&e), final_auto) {
+                    (Some(a), Some(b)) => diff_text(&a, &b).1,
+                    _ => false,
+                };
+                let ratio = t_auto / e.seconds;
                 table.add(
-                    &format!("{name}: powerbond / CVODE"),
+                    &format!("{name}: powerbond (auto = {m_auto}) / CVODE"),
+                    format!(
+                        "{ratio:.2} ({} vs {}; final-state diff {})",
+                        ms(t_auto),
+                        ms(e.seconds),
+                        within(same_auto)
+                    ),
+                    "<= 0.5, never > 1.0",
+                    if same_auto {
+                        verdict(ratio)
+                    } else {
+                        "FAIL (trajectories differ)"
+                    },
+                );
+                let ratio = t_pb / e.seconds;
+                table.add(
+                    &format!("{name}: powerbond BDF / CVODE BDF"),
                     format!(
                         "{ratio:.2} ({} vs {}; final-state diff {})",
                         ms(*t_pb),
                         ms(e.seconds),
-                        if same.1 {
-                            "within bounds"
-                        } else {
-                            "OUT of bounds"
-                        }
+                        within(same.1)
                     ),
                     "<= 0.5, never > 1.0",
-                    verdict,
+                    verdict(ratio),
                 );
             }
             Err(e) => table.add(
@@ -856,6 +932,7 @@ fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
         let opts = SolverOptions {
             t_end,
             wall_clock_limit: Some(Duration::from_secs(120)),
+            method: Method::Auto,
             ..scen[0].2.clone()
         };
         let r = if n >= 100 || cfg.quick { 1 } else { 3 };
@@ -870,7 +947,10 @@ fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
                 .map_or(String::new(), |e| format!(" FAILED: {e}"))
         );
         table.add(
-            &format!("hose N = {n}: time per simulated second ({})", opts.method),
+            &format!(
+                "hose N = {n}: time per simulated second (auto = {})",
+                sol.method
+            ),
             match &fail {
                 None => format!("{} ({} states)", ms(t / t_end), sys.n_states()),
                 Some(e) => format!("failed: {e}"),

@@ -83,6 +83,7 @@ pub(crate) fn run(
         .collect();
     time_events.sort_by(f64::total_cmp);
     time_events.dedup();
+
     let mut ctx = Ctx {
         c: &c,
         opts,

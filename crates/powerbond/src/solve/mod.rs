@@ -503,7 +503,9 @@ pub fn auto_choice(sys: &dyn OdeSystem, x0: &[f64], opts: &SolverOptions) -> Aut
     };
     let rho = counted::spectral_radius_of(n, &pattern, &vals);
     let stiffness = rho * span / n_acc;
-    let omega_min = AUTO_STIFF_RATIO * n_acc / span;
+    // a pair is "fast" when its frequency exceeds what N_acc steps resolve over the run
+    // (independent of the stiffness threshold above)
+    let omega_min = n_acc / span;
     let oscillatory_pairs = counted::oscillatory_pairs(&pattern, &vals, omega_min);
     let method = if !stiffness.is_finite() {
         Method::Bdf
