@@ -366,6 +366,8 @@ fn event_located_on_ramp() {
         assert_eq!(i, 0);
         assert!((te - 0.5).abs() < 1e-9, "{m}: event at {te}");
         assert_eq!(sol.stats.events, 1);
+        // x' = 1 is the same on both sides: recorded, no restart
+        assert_eq!(sol.stats.restarts, 0, "{m}");
         let Some(last) = sol.x.last() else {
             panic!("no output")
         };
@@ -394,6 +396,8 @@ fn discontinuous_rhs_switch_located() {
             _ => 1e-6,
         };
         assert!((sol.events[0].0 - 1.0).abs() < tol, "{m}: {:?}", sol.events);
+        // the slope jumps from -1 to -2: the integrator restarts there
+        assert_eq!(sol.stats.restarts, 1, "{m}");
         let Some(last) = sol.x.last() else {
             panic!("no output")
         };
@@ -402,6 +406,42 @@ fn discontinuous_rhs_switch_located() {
             "{m}: x(2) = {}",
             last[0]
         );
+    }
+}
+
+#[test]
+fn kink_is_recorded_without_restart_and_stays_accurate() {
+    // x' = -|x - 0.5| (continuous, kinked at x = 0.5) from x = 1: x - 0.5 = 0.5 / (1 + t/2)
+    // never reaches 0.5, so add a drive: x' = -1 - |x - 0.5|, exact piecewise solution
+    //   x > 0.5: x - 0.5 = e^{-t} (0.5 + 1) - 1  -> crosses 0.5 at t* = ln 1.5
+    //   x < 0.5: x - 0.5 = 1 - e^{t - t*}
+    let sys = Sys::new(
+        1,
+        Box::new(|_, x, dx| dx[0] = -1.0 - (x[0] - 0.5).abs()),
+        vec![(0, 0)],
+        Box::new(|_, x, v| v[0] = -(x[0] - 0.5).signum()),
+    )
+    .with_roots(1, Box::new(|_, x, g| g[0] = x[0] - 0.5));
+    let ts = 1.5f64.ln();
+    let exact = |t: f64| {
+        if t <= ts {
+            0.5 + 1.5 * (-t).exp() - 1.0
+        } else {
+            0.5 + 1.0 - (t - ts).exp()
+        }
+    };
+    for m in ADAPTIVE {
+        let sol = solve(&sys, &[1.0], &opts(m, 1.0, 0.05, 1e-9, 1e-12));
+        ok(&sol);
+        assert_eq!(sol.events.len(), 1, "{m}: {:?}", sol.events);
+        assert!((sol.events[0].0 - ts).abs() < 1e-6, "{m}: {:?}", sol.events);
+        assert_eq!(
+            sol.stats.restarts, 0,
+            "{m}: a kink restarted the integrator"
+        );
+        for (t, x) in sol.t.iter().zip(&sol.x) {
+            assert!((x[0] - exact(*t)).abs() < 1e-6, "{m}: x({t}) = {}", x[0]);
+        }
     }
 }
 
