@@ -22,6 +22,11 @@ pub(crate) trait Stepper {
     fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<(), SolveError>;
     /// (accepted steps, rejected steps, LU factorizations) since this stepper started.
     fn work(&self) -> (usize, usize, usize);
+    /// Whether stepping may go on after landing on a stop time (an adaptive method with
+    /// its own step-size control); a fixed-step scheme restarts its grid there instead.
+    fn resumes_after_stop(&self) -> bool {
+        false
+    }
 }
 
 pub(crate) enum SegEnd {
@@ -282,6 +287,23 @@ impl Ctx<'_, '_> {
         }))
     }
 
+    /// Whether the right-hand side is continuous in time at the time event `te` with the
+    /// state `x` (the state there): evaluated at `te ∓ 1e-9 max(|te|, t_end - t0)`, the same
+    /// test as [`Ctx::continuous_across`]. A time event whose switch is multiplied away (a
+    /// schedule of a disabled open-loop command) needs no restart.
+    fn continuous_in_time(&mut self, te: f64, x: &[f64], h: f64, x_prev: &[f64]) -> bool {
+        let d = 1e-9 * te.abs().max(self.opts.t_end - self.opts.t0);
+        self.c.rhs(te - d, x, &mut self.f_a);
+        self.c.rhs(te + d, x, &mut self.f_b);
+        self.c.take_nonfinite();
+        (0..x.len()).all(|k| {
+            let (fa, fb) = (self.f_a[k], self.f_b[k]);
+            let rate = (x[k] - x_prev[k]).abs() / h;
+            let scale = fa.abs().max(fb.abs()).max(rate);
+            fa.is_finite() && fb.is_finite() && (fb - fa).abs() <= 1e-6 * scale
+        })
+    }
+
     /// Run one segment with a freshly started stepper (at `self.t`, `self.x`).
     pub fn drive(
         &mut self,
@@ -396,7 +418,6 @@ impl Ctx<'_, '_> {
                 std::mem::swap(&mut self.g_prev, &mut self.g_new);
             }
             self.emit(st, sol, t_new, &x_new)?;
-            x_prev.copy_from_slice(&x_new);
             if reached || t_new >= stop {
                 self.t = stop;
                 self.x.copy_from_slice(&x_new);
@@ -405,8 +426,14 @@ impl Ctx<'_, '_> {
                 }
                 self.te_next += 1;
                 self.check_limits(stop)?;
+                let h = t_new - t_prev;
+                if st.resumes_after_stop() && self.continuous_in_time(stop, &x_new, h, &x_prev) {
+                    x_prev.copy_from_slice(&x_new);
+                    continue; // nothing jumps here: the same integrator goes on
+                }
                 return Ok(SegEnd::Restart);
             }
+            x_prev.copy_from_slice(&x_new);
             self.check_limits(t_new)?;
         }
     }

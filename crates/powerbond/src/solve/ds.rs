@@ -254,6 +254,10 @@ where
         Ok(())
     }
 
+    fn resumes_after_stop(&self) -> bool {
+        true
+    }
+
     fn work(&self) -> (usize, usize, usize) {
         let s = self.solver.get_statistics();
         (

@@ -446,6 +446,42 @@ fn kink_is_recorded_without_restart_and_stays_accurate() {
 }
 
 #[test]
+fn time_event_restarts_only_where_the_rhs_jumps() {
+    // x' = -x + a H(t - 0.3): a = 1 jumps at t = 0.3, a = 0 (the switch multiplied away)
+    // does not; exact: x = e^{-t}, plus a (1 - e^{-(t - 0.3)}) after 0.3
+    for a in [1.0, 0.0] {
+        let mut sys = Sys::new(
+            1,
+            Box::new(move |t, x, dx| dx[0] = -x[0] + if t >= 0.3 { a } else { 0.0 }),
+            vec![(0, 0)],
+            Box::new(|_, _, v| v[0] = -1.0),
+        );
+        sys.tev = vec![0.3];
+        let exact = |t: f64| {
+            (-t).exp()
+                + if t >= 0.3 {
+                    a * (1.0 - (0.3 - t).exp())
+                } else {
+                    0.0
+                }
+        };
+        for m in ADAPTIVE {
+            let sol = solve(&sys, &[1.0], &opts(m, 1.0, 0.05, 1e-9, 1e-12));
+            ok(&sol);
+            let want = if a == 1.0 { 1 } else { 0 };
+            assert_eq!(sol.stats.restarts, want, "{m}, a = {a}");
+            for (t, x) in sol.t.iter().zip(&sol.x) {
+                assert!(
+                    (x[0] - exact(*t)).abs() < 1e-6,
+                    "{m}, a = {a}: x({t}) = {}",
+                    x[0]
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn chattering_switch_terminates() {
     // x' = -sign(x): a sliding mode at x = 0 from t = 1 on
     let sys = Sys::new(
