@@ -109,7 +109,8 @@ fn isa() -> Option<&'static OwnedTargetIsa> {
 }
 
 extern "C" fn call_f1(code: u32, x: f64) -> f64 {
-    eval_f1(F1S[code as usize], x)
+    // codes come from `f1_code`; never unwind out of an `extern "C"` function
+    F1S.get(code as usize).map_or(f64::NAN, |&f| eval_f1(f, x))
 }
 
 extern "C" fn call_pow(a: f64, b: f64) -> f64 {
@@ -127,8 +128,9 @@ extern "C" fn call_table(tables: *const LookupTable, k: u64, x: f64) -> f64 {
     t.eval(x)
 }
 
-/// The functions of one argument the code calls out for, by code.
-const F1S: [Func1; 12] = [
+/// The functions of one argument the code calls out for, by code (the others are
+/// generated inline).
+const F1S: [Func1; 11] = [
     Func1::Sin,
     Func1::Cos,
     Func1::Tan,
@@ -140,11 +142,12 @@ const F1S: [Func1; 12] = [
     Func1::Acos,
     Func1::Sinh,
     Func1::Cosh,
-    Func1::Neg,
 ];
 
-fn f1_code(f: Func1) -> u32 {
-    F1S.iter().position(|&g| g == f).unwrap_or(F1S.len() - 1) as u32
+/// Code of `f` in [`F1S`]; `None` for a function missing there (the tape then stays
+/// interpreted rather than computing something else).
+fn f1_code(f: Func1) -> Option<u32> {
+    F1S.iter().position(|&g| g == f).map(|k| k as u32)
 }
 
 /// Compile the instructions `ops[n_pre..]`; operands below `n_pre` are read from the
@@ -348,7 +351,7 @@ fn build(
                             b.ins().select(ge, one, zero)
                         }
                         _ => {
-                            let code = b.ins().iconst(types::I32, i64::from(f1_code(f)));
+                            let code = b.ins().iconst(types::I32, i64::from(f1_code(f)?));
                             let c = b.ins().call(f1_ref, &[code, l]);
                             b.inst_results(c)[0]
                         }

@@ -199,7 +199,9 @@ pub struct LookupTable {
 impl LookupTable {
     /// Linear interpolation, constant extrapolation.
     pub fn eval(&self, v: f64) -> f64 {
-        let n = self.x.len();
+        // (lengths and order are checked where tables are read; the min and the clamp
+        // below keep a hand-built table from indexing out of bounds)
+        let n = self.x.len().min(self.y.len());
         if n == 0 {
             return 0.0;
         }
@@ -212,21 +214,21 @@ impl LookupTable {
         if v >= self.x[n - 1] {
             return self.y[n - 1];
         }
-        let k = self.x.partition_point(|&xi| xi <= v);
+        let k = self.x[..n].partition_point(|&xi| xi <= v).clamp(1, n - 1);
         let (x0, x1, y0, y1) = (self.x[k - 1], self.x[k], self.y[k - 1], self.y[k]);
         y0 + (y1 - y0) * (v - x0) / (x1 - x0)
     }
 
     /// Slope dy/dx at v (0 outside the table).
     pub fn slope(&self, v: f64) -> f64 {
-        let n = self.x.len();
+        let n = self.x.len().min(self.y.len());
         if v.is_nan() {
             return f64::NAN;
         }
         if n < 2 || v < self.x[0] || v >= self.x[n - 1] {
             return 0.0;
         }
-        let k = self.x.partition_point(|&xi| xi <= v);
+        let k = self.x[..n].partition_point(|&xi| xi <= v).clamp(1, n - 1);
         (self.y[k] - self.y[k - 1]) / (self.x[k] - self.x[k - 1])
     }
 }

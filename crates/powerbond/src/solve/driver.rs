@@ -88,7 +88,6 @@ pub(crate) fn run(
         .collect();
     time_events.sort_by(f64::total_cmp);
     time_events.dedup();
-
     let mut ctx = Ctx {
         c: &c,
         opts,
@@ -274,17 +273,26 @@ impl Ctx<'_, '_> {
         if !converged {
             return Ok(false); // the bracket did not shrink: do not guess
         }
-        let n = self.x_tmp.len();
         st.interpolate(a, &mut self.x_tmp)?;
         self.c.rhs(a, &self.x_tmp, &mut self.f_a);
         st.interpolate(b, &mut self.x_tmp)?;
         self.c.rhs(b, &self.x_tmp, &mut self.f_b);
-        Ok((0..n).all(|k| {
-            let (fa, fb) = (self.f_a[k], self.f_b[k]);
-            let rate = (x_new[k] - x_prev[k]).abs() / h;
-            let scale = fa.abs().max(fb.abs()).max(rate);
-            fa.is_finite() && fb.is_finite() && (fb - fa).abs() <= 1e-6 * scale
-        }))
+        Ok(self.probes_agree(h, x_prev, x_new))
+    }
+
+    /// The two right-hand sides in `f_a`, `f_b` agree: every component finite and within
+    /// `1e-6` of its scale (the larger of the two values and the mean rate over the last
+    /// step, `|x_new - x_prev| / h`). Clears the non-finite flag the probes may have set.
+    fn probes_agree(&self, h: f64, x_prev: &[f64], x_new: &[f64]) -> bool {
+        self.c.take_nonfinite();
+        self.f_a
+            .iter()
+            .zip(&self.f_b)
+            .zip(x_prev.iter().zip(x_new))
+            .all(|((&fa, &fb), (&x0, &x1))| {
+                let scale = fa.abs().max(fb.abs()).max((x1 - x0).abs() / h);
+                fa.is_finite() && fb.is_finite() && (fb - fa).abs() <= 1e-6 * scale
+            })
     }
 
     /// Whether the right-hand side is continuous in time at the time event `te` with the
@@ -295,13 +303,7 @@ impl Ctx<'_, '_> {
         let d = 1e-9 * te.abs().max(self.opts.t_end - self.opts.t0);
         self.c.rhs(te - d, x, &mut self.f_a);
         self.c.rhs(te + d, x, &mut self.f_b);
-        self.c.take_nonfinite();
-        (0..x.len()).all(|k| {
-            let (fa, fb) = (self.f_a[k], self.f_b[k]);
-            let rate = (x[k] - x_prev[k]).abs() / h;
-            let scale = fa.abs().max(fb.abs()).max(rate);
-            fa.is_finite() && fb.is_finite() && (fb - fa).abs() <= 1e-6 * scale
-        })
+        self.probes_agree(h, x_prev, x)
     }
 
     /// Run one segment with a freshly started stepper (at `self.t`, `self.x`).
