@@ -2,66 +2,15 @@
 //! on the examples, compared with closed-form results, and on bad input (exit codes 2 and 3).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_powerbond")
-}
+mod common;
+use common::{assert_code, p, run, stderr, stdout, temp_dir};
 
 fn example(name: &str) -> String {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../../examples")
         .join(name);
     p.to_str().expect("UTF-8 path").to_string()
-}
-
-/// A fresh, empty temporary directory.
-fn temp_dir(name: &str) -> PathBuf {
-    static N: AtomicUsize = AtomicUsize::new(0);
-    let k = N.fetch_add(1, Ordering::Relaxed);
-    let d = std::env::temp_dir().join(format!(
-        "powerbond-analysis-test-{}-{k}-{name}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("creating a temp dir");
-    d
-}
-
-fn p(path: &Path) -> &str {
-    path.to_str().expect("UTF-8 path")
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(bin())
-        .args(args)
-        .output()
-        .expect("cannot run the powerbond binary")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn assert_code(o: &Output, code: i32, what: &str) {
-    assert_eq!(
-        o.status.code(),
-        Some(code),
-        "{what}: exit status {:?}, expected {code}\nstdout:\n{}\nstderr:\n{}",
-        o.status,
-        stdout(o),
-        stderr(o)
-    );
-    assert!(
-        !stderr(o).contains("panicked"),
-        "{what}: the binary panicked:\n{}",
-        stderr(o)
-    );
 }
 
 /// The first number after `label` on the first line containing it.

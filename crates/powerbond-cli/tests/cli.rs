@@ -3,16 +3,9 @@
 //! messages and the CSV it writes.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_powerbond")
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::{assert_code, p, root, run, stderr, stdout, temp_path};
 
 fn example(name: &str) -> PathBuf {
     root().join("examples").join(name)
@@ -29,53 +22,6 @@ fn fixture(name: &str) -> PathBuf {
     } else {
         root().join("tests/bad-input/models").join(name)
     }
-}
-
-/// A fresh path in the temp directory.
-fn temp_path(name: &str) -> PathBuf {
-    static N: AtomicUsize = AtomicUsize::new(0);
-    let k = N.fetch_add(1, Ordering::Relaxed);
-    std::env::temp_dir().join(format!(
-        "powerbond-cli-test-{}-{k}-{name}",
-        std::process::id()
-    ))
-}
-
-/// Run the binary with `args`.
-fn run(args: &[&str]) -> Output {
-    Command::new(bin())
-        .args(args)
-        .output()
-        .expect("cannot run the powerbond binary")
-}
-
-fn p(path: &Path) -> &str {
-    path.to_str().expect("paths are UTF-8")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Assert the exit code, with the output in the message.
-fn assert_code(o: &Output, code: i32, what: &str) {
-    assert_eq!(
-        o.status.code(),
-        Some(code),
-        "{what}: exit status {:?}, expected {code}\nstdout:\n{}\nstderr:\n{}",
-        o.status,
-        stdout(o),
-        stderr(o)
-    );
-    assert!(
-        !stderr(o).contains("panicked"),
-        "{what}: the binary panicked:\n{}",
-        stderr(o)
-    );
 }
 
 fn all_examples() -> Vec<PathBuf> {

@@ -1,24 +1,8 @@
 //! `powerbond completions` and `powerbond man`: generated from the CLI definition, they
 //! know every subcommand `powerbond help` lists.
 
-use std::process::Command;
-
-fn run(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_powerbond"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn stdout_of(args: &[&str]) -> String {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).unwrap()
-}
+mod common;
+use common::{run, stdout_of};
 
 /// The subcommands as `powerbond --help` lists them (the "Commands:" section).
 fn subcommands() -> Vec<String> {

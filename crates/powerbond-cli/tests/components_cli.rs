@@ -1,13 +1,7 @@
 //! `powerbond components`: the listing and the per-component help come from the registry.
 
-use std::process::Command;
-
-fn run(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_powerbond"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+mod common;
+use common::run;
 
 #[test]
 fn listing_names_every_registered_component() {

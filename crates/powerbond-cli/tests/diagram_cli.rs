@@ -2,12 +2,10 @@
 //! causal stroke per bond at the textbook end; the DOT is well formed; derivative
 //! causality and algebraic loops are highlighted; bad input exits with 2.
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::root;
 
 fn run(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_powerbond"))

@@ -4,26 +4,11 @@
 //! the CSV of the same run (the instant it names is the first at which the condition
 //! holds in the data).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::path::Path;
+use std::process::Output;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn temp_path(name: &str) -> PathBuf {
-    static N: AtomicUsize = AtomicUsize::new(0);
-    let k = N.fetch_add(1, Ordering::Relaxed);
-    std::env::temp_dir().join(format!("powerbond-guard-{}-{k}-{name}", std::process::id()))
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_powerbond"))
-        .args(args)
-        .output()
-        .expect("run powerbond")
-}
+mod common;
+use common::{root, run, temp_path};
 
 fn text(o: &Output) -> (String, String) {
     (

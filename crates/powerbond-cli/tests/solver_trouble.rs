@@ -5,16 +5,9 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-fn temp_path(name: &str) -> PathBuf {
-    static N: AtomicUsize = AtomicUsize::new(0);
-    let k = N.fetch_add(1, Ordering::Relaxed);
-    std::env::temp_dir().join(format!(
-        "powerbond-trouble-{}-{k}-{name}",
-        std::process::id()
-    ))
-}
+mod common;
+use common::{stderr, temp_path};
 
 /// Write `model` to a temp file and run `simulate` on it with `extra` options; the
 /// output and the CSV path.
@@ -35,10 +28,6 @@ fn simulate(model: &str, extra: &[&str]) -> (Output, PathBuf) {
         .expect("run powerbond");
     let _ = std::fs::remove_file(&f);
     (o, csv)
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// Exit code 3, no panic, and the time of the failure from "at t = T s".

@@ -1,0 +1,82 @@
+//! Helpers shared by the CLI test binaries: running the real `powerbond` binary, reading
+//! its output, and fresh temporary paths. Each test binary uses a part of them.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The binary under test.
+pub fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_powerbond")
+}
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Run the binary with `args`.
+pub fn run(args: &[&str]) -> Output {
+    Command::new(bin())
+        .args(args)
+        .output()
+        .expect("cannot run the powerbond binary")
+}
+
+/// A path as `&str` (the test paths are UTF-8).
+pub fn p(path: &Path) -> &str {
+    path.to_str().expect("paths are UTF-8")
+}
+
+/// Standard output as text.
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Standard error as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Assert the exit code and that the binary did not panic, with the output in the message.
+pub fn assert_code(o: &Output, code: i32, what: &str) {
+    assert_eq!(
+        o.status.code(),
+        Some(code),
+        "{what}: exit status {:?}, expected {code}\nstdout:\n{}\nstderr:\n{}",
+        o.status,
+        stdout(o),
+        stderr(o)
+    );
+    assert!(
+        !stderr(o).contains("panicked"),
+        "{what}: the binary panicked:\n{}",
+        stderr(o)
+    );
+}
+
+/// Standard output of a run that must succeed.
+pub fn stdout_of(args: &[&str]) -> String {
+    let o = run(args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    String::from_utf8(o.stdout).expect("the output is UTF-8")
+}
+
+/// A fresh path in the temp directory (unique per process and call).
+pub fn temp_path(name: &str) -> PathBuf {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let k = N.fetch_add(1, Ordering::Relaxed);
+    std::env::temp_dir().join(format!(
+        "powerbond-cli-test-{}-{k}-{name}",
+        std::process::id()
+    ))
+}
+
+/// A fresh, empty folder in the temp directory.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let d = temp_path(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("creating a temp dir");
+    d
+}
