@@ -252,7 +252,7 @@ fn prepare(
         At::Steady => {
             let guess = match op.settle {
                 Some(ts) => {
-                    let opts = solver_options(&model)?;
+                    let opts = solver_options(&model, &sys)?;
                     let mut x =
                         analysis::state_at(&sys, opts.t0 + ts, &opts).map_err(analysis_failure)?;
                     for h in &op.hold {
@@ -298,7 +298,7 @@ fn prepare(
             (t0, ss.x, "a steady state".to_string(), notes)
         }
         At::Time(t) => {
-            let opts = solver_options(&model)?;
+            let opts = solver_options(&model, &sys)?;
             if t < opts.t0 {
                 return Err(bad_input(anyhow!(
                     "--at t={t}: the time must not precede the start time {} s",
@@ -325,7 +325,7 @@ fn prepare(
 }
 
 /// Solver options from the model's [simulation] section.
-fn solver_options(model: &Model) -> Result<SolverOptions, Failure> {
+fn solver_options(model: &Model, sys: &System) -> Result<SolverOptions, Failure> {
     let sim = &model.sim;
     let method: Method = sim
         .solver
@@ -334,7 +334,7 @@ fn solver_options(model: &Model) -> Result<SolverOptions, Failure> {
     Ok(SolverOptions {
         method,
         rtol: sim.rtol,
-        atol: vec![sim.atol],
+        atol: sys.absolute_tolerances(&sim.atol, sim.rtol),
         t0: sim.t_start,
         t_end: sim.t_end,
         dt_out: sim.dt_out,

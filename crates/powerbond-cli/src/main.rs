@@ -146,9 +146,10 @@ struct SimArgs {
     /// Relative tolerance.
     #[arg(long)]
     rtol: Option<f64>,
-    /// Absolute tolerance.
-    #[arg(long)]
-    atol: Option<f64>,
+    /// Absolute tolerance: a value (SI units of each state) or "nominal" (rtol times each
+    /// state's nominal magnitude; see [simulation.nominal] in docs/model-format.md).
+    #[arg(long, value_parser = powerbond::graph::Atol::parse)]
+    atol: Option<powerbond::graph::Atol>,
     /// Add energy columns: E_stored, P_in, P_diss, E_in, E_diss, E_residual.
     #[arg(long)]
     energy: bool,
@@ -582,7 +583,10 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
     let opts = SolverOptions {
         method,
         rtol: a.rtol.unwrap_or(sim.rtol),
-        atol: vec![a.atol.unwrap_or(sim.atol)],
+        atol: sys.absolute_tolerances(
+            a.atol.as_ref().unwrap_or(&sim.atol),
+            a.rtol.unwrap_or(sim.rtol),
+        ),
         t0: sim.t_start,
         t_end: a.t_end.unwrap_or(sim.t_end),
         dt_out: a.dt_out.unwrap_or(sim.dt_out),

@@ -270,6 +270,12 @@ fn simulate_tolerances() {
     let e_tight = (tight.rows[2][q] - exact).abs();
     assert!(e_loose < 1e-2, "{e_loose}");
     assert!(e_tight < 1e-9, "{e_tight}");
+    // nominal: atol = rtol * C * 1 V on the charge (C = 1 F)
+    let nominal = rc(&[
+        "--t-end", "1", "--dt-out", "0.5", "--rtol", "1e-9", "--atol", "nominal",
+    ]);
+    let e_nominal = (nominal.rows[2][q] - exact).abs();
+    assert!(e_nominal < 1e-7, "{e_nominal}");
 }
 
 #[test]
@@ -346,6 +352,7 @@ fn bad_time_options_exit_2() {
         "--t-end=nan",
         "--rtol=-1",
         "--atol=0",
+        "--atol=tight",
     ] {
         let o = run(&["simulate", p(&ex), bad]);
         assert_code(&o, 2, bad);

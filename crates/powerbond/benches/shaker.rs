@@ -17,6 +17,7 @@ mod shaker_ode;
 
 use powerbond::compile::{compile, CompileOptions, System};
 use powerbond::experiment::read_experiment_str;
+use powerbond::graph::{Atol, SimSettings};
 use powerbond::model::{build, read_model_str};
 use powerbond::sim::{simulate, SimResult};
 use powerbond::solve::{solve, FixedScheme, Method, OdeSystem, SolverOptions, SolverStats};
@@ -200,6 +201,14 @@ fn compile_text(name: &str, text: &str, set: &[(String, String)]) -> Result<Syst
     compile(&model, &CompileOptions::default()).map_err(|e| e.to_string())
 }
 
+/// Model text -> ready `System` and the model file's `[simulation]` settings.
+fn compile_text_sim(name: &str, text: &str) -> Result<(System, SimSettings), String> {
+    let spec = read_model_str(name, text).map_err(|e| e.to_string())?;
+    let model = build(&spec).map_err(|e| e.to_string())?;
+    let sys = compile(&model, &CompileOptions::default()).map_err(|e| e.to_string())?;
+    Ok((sys, model.sim))
+}
+
 /// A time experiment of examples/shaker: its compiled system and solver options.
 fn load_experiment(file: &str) -> Result<(System, SolverOptions), String> {
     let path = shaker_dir().join(file);
@@ -223,7 +232,10 @@ fn load_experiment(file: &str) -> Result<(System, SolverOptions), String> {
     let opts = SolverOptions {
         method,
         rtol: ex.rtol.unwrap_or(model.sim.rtol),
-        atol: vec![ex.atol.unwrap_or(model.sim.atol)],
+        atol: sys.absolute_tolerances(
+            ex.atol.as_ref().unwrap_or(&model.sim.atol),
+            ex.rtol.unwrap_or(model.sim.rtol),
+        ),
         t0: model.sim.t_start,
         t_end: ex.t_end.unwrap_or(model.sim.t_end),
         dt_out: ex.dt_out.unwrap_or(model.sim.dt_out),
@@ -562,11 +574,13 @@ fn main() {
         // one 20 ms run of the hose line with N segments (default 100), for callgrind
         let n: usize = args.get(k + 1).and_then(|v| v.parse().ok()).unwrap_or(100);
         let run = || -> Result<String, String> {
-            let (_, opts) = load_experiment("step.toml")?;
-            let sys = compile_text("hose_line.toml", &hose_line_text(n)?, &[])?;
+            let (sys, sim) = compile_text_sim("hose_line.toml", &hose_line_text(n)?)?;
             let opts = SolverOptions {
                 t_end: 0.02,
-                ..opts
+                dt_out: 1e-3,
+                rtol: sim.rtol,
+                atol: sys.absolute_tolerances(&sim.atol, sim.rtol),
+                ..SolverOptions::default()
             };
             let sol = solve(&sys, sys.x0(), &opts);
             Ok(format!(
@@ -583,6 +597,18 @@ fn main() {
                 std::process::exit(3);
             }
         }
+        return;
+    }
+    if args.iter().any(|a| a == "--scaling-only") {
+        let cfg = Cfg {
+            quick: false,
+            reps: 5,
+        };
+        let mut table = Table::default();
+        if let Err(e) = scaling_section(&cfg, &mut table) {
+            eprintln!("error: {e}");
+        }
+        table.print();
         return;
     }
     if args.iter().any(|a| a == "--compile-only") {
@@ -605,6 +631,7 @@ fn main() {
              --profile-step [SOLVER]   only one run of the step scenario (for callgrind)\n\
              --profile-hand [SOLVER]   only one run of the hand-written step ODE\n\
              --compile-only   only the model-compilation figures\n\
+             --scaling-only   only the scaling figures (hose line, N = 1 .. 1000)\n\
              --profile-hose N   only one 20 ms run of the hose line with N segments\n\
              Run bench/setup.sh first for the CVODE and scipy comparisons."
         );
@@ -647,6 +674,111 @@ fn cpu_name() -> String {
                 .map(|l| l.trim_start_matches([' ', '\t', ':']).to_string())
         })
         .unwrap_or_else(|| "unknown CPU".into())
+}
+
+/// Section 6: the hose line with hose A in N = 1, 10, 100, 1000 segments.
+fn scaling_section(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
+    println!("== scaling: hose A in N segments (examples/shaker/hose_line.toml, step)");
+    // The same window for every N: the first 20 ms of the step, the valve saturated (the
+    // hardest part of the run). Tolerances: the model file's (rtol 1e-6, atol = "nominal":
+    // rtol times each state's nominal magnitude, so every N is asked the same accuracy
+    // per segment), and for comparison one scalar atol of 1e-9 on every state (which asks
+    // 10x more of each segment flow at N = 1000 than at N = 100).
+    let t_end = if cfg.quick { 0.005 } else { 0.02 };
+    for target in [true, false] {
+        let mut per_second = Vec::new();
+        for n in [1usize, 10, 100, 1000] {
+            let text = hose_line_text(n)?;
+            let (sys, sim) = compile_text_sim("hose_line.toml", &text)?;
+            let atol = if target {
+                sim.atol.clone()
+            } else {
+                Atol::Value(1e-9)
+            };
+            let opts = SolverOptions {
+                t_end,
+                dt_out: 1e-3,
+                rtol: sim.rtol,
+                atol: sys.absolute_tolerances(&atol, sim.rtol),
+                wall_clock_limit: Some(Duration::from_secs(120)),
+                method: Method::Auto,
+                ..SolverOptions::default()
+            };
+            let r = match (cfg.quick, n) {
+                (true, _) => 1,
+                (false, 1000) => 3,
+                (false, _) => 5,
+            };
+            let (t, sol) = timed(r, || solve(&sys, sys.x0(), &opts));
+            let fail = sol.error.as_ref().map(|e| e.to_string());
+            println!(
+                "  atol {atol}, N = {n}: {} states, {} for {t_end} s ({}){}",
+                sys.n_states(),
+                ms(t),
+                stats_text(&sol.stats),
+                fail.clone()
+                    .map_or(String::new(), |e| format!(" FAILED: {e}"))
+            );
+            if target {
+                table.add(
+                    &format!(
+                        "hose N = {n}: time per simulated second (auto = {})",
+                        sol.method
+                    ),
+                    match &fail {
+                        None => format!(
+                            "{} ({} states, {} steps)",
+                            ms(t / t_end),
+                            sys.n_states(),
+                            sol.stats.steps
+                        ),
+                        Some(e) => format!("failed: {e}"),
+                    },
+                    "-",
+                    "info",
+                );
+            }
+            per_second.push(fail.is_none().then_some((
+                t / t_end,
+                t / sol.stats.steps.max(1) as f64,
+                sol.stats.steps,
+            )));
+        }
+        let what = if target {
+            "scaling: time(N=1000) / time(N=100)".to_string()
+        } else {
+            "scaling with one scalar atol 1e-9: time(N=1000) / time(N=100)".to_string()
+        };
+        match (per_second[2], per_second[3]) {
+            (Some((a, step_a, n_a)), Some((b, step_b, n_b))) => {
+                let r = b / a;
+                if target {
+                    table.add(
+                        "scaling, per step: (time/step)(N=1000) / (time/step)(N=100)",
+                        format!(
+                            "{:.1} ({} vs {} per step)",
+                            step_b / step_a,
+                            ms(step_b),
+                            ms(step_a)
+                        ),
+                        "-",
+                        "info",
+                    );
+                    table.add(&what, format!("{r:.1}"), "<= 12", pass(r <= 12.0));
+                } else {
+                    table.add(&what, format!("{r:.1} (steps {n_a} -> {n_b})"), "-", "info");
+                }
+            }
+            _ => table.add(
+                &what,
+                "a run failed".into(),
+                if target { "<= 12" } else { "-" },
+                if target { "FAIL" } else { "info" },
+            ),
+        }
+    }
+
+    Ok(())
 }
 
 /// Section 8: model text -> ready `System` for the full circuit and the N = 1000 hose line.
@@ -920,77 +1052,7 @@ fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
     }
 
     // ---- 6. scaling with the hose segments
-    println!("== scaling: hose A in N segments (examples/shaker/hose_line.toml, step)");
-    // The same window for every N: the first 20 ms of the step, the valve saturated (the
-    // hardest part of the run; N = 1000 takes about a minute for it on a loaded 2-core
-    // machine).
-    let t_end = if cfg.quick { 0.005 } else { 0.02 };
-    let mut per_second = Vec::new();
-    for n in [1usize, 10, 100, 1000] {
-        let text = hose_line_text(n)?;
-        let sys = compile_text("hose_line.toml", &text, &[])?;
-        let opts = SolverOptions {
-            t_end,
-            wall_clock_limit: Some(Duration::from_secs(120)),
-            method: Method::Auto,
-            ..scen[0].2.clone()
-        };
-        let r = if n >= 100 || cfg.quick { 1 } else { 3 };
-        let (t, sol) = timed(r, || solve(&sys, sys.x0(), &opts));
-        let fail = sol.error.as_ref().map(|e| e.to_string());
-        println!(
-            "  N = {n}: {} states, {} for {t_end} s ({}){}",
-            sys.n_states(),
-            ms(t),
-            stats_text(&sol.stats),
-            fail.clone()
-                .map_or(String::new(), |e| format!(" FAILED: {e}"))
-        );
-        table.add(
-            &format!(
-                "hose N = {n}: time per simulated second (auto = {})",
-                sol.method
-            ),
-            match &fail {
-                None => format!("{} ({} states)", ms(t / t_end), sys.n_states()),
-                Some(e) => format!("failed: {e}"),
-            },
-            "-",
-            "info",
-        );
-        per_second.push(
-            fail.is_none()
-                .then_some((t / t_end, t / sol.stats.steps.max(1) as f64)),
-        );
-    }
-    match (per_second[2], per_second[3]) {
-        (Some((a, step_a)), Some((b, step_b))) => {
-            table.add(
-                "scaling, per step: (time/step)(N=1000) / (time/step)(N=100)",
-                format!(
-                    "{:.1} ({} vs {} per step)",
-                    step_b / step_a,
-                    ms(step_b),
-                    ms(step_a)
-                ),
-                "-",
-                "info",
-            );
-            let r = b / a;
-            table.add(
-                "scaling: time(N=1000) / time(N=100)",
-                format!("{r:.1}"),
-                "<= 12",
-                pass(r <= 12.0),
-            );
-        }
-        _ => table.add(
-            "scaling: time(N=1000) / time(N=100)",
-            "a run failed".into(),
-            "<= 12",
-            "FAIL",
-        ),
-    }
+    scaling_section(cfg, table)?;
 
     // ---- 7. fixed step at 10 kHz
     println!("== fixed step h = 1e-4 s on the simplified shaker (step, 1 s)");

@@ -239,10 +239,23 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                         defs[bond.f as usize] = Some(pool.mul(sign, out_sym));
                     }
                     let initial = e.initial.unwrap_or_else(|| pool.c(0.0));
+                    // nominal magnitude: (effort or flow nominal) / |d out / d state|
+                    let co = match e.domains.first().copied().flatten() {
+                        Some(d) if d != crate::graph::Domain::Signal => {
+                            let (en, fl) = model.sim.nominal.of(d);
+                            if is_c {
+                                en
+                            } else {
+                                fl
+                            }
+                        }
+                        _ => 1.0,
+                    };
                     states.push(StateDef {
                         name,
                         initial,
                         deriv,
+                        nominal_of: Some((out_sym, co)),
                     });
                 } else {
                     // Derivative causality: only linear storage with a parameter-only value.
@@ -424,6 +437,7 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
             name,
             initial: bs.initial,
             deriv: bs.deriv,
+            nominal_of: None,
         });
     }
     for du in &deriv_unknowns {
@@ -513,6 +527,10 @@ pub(crate) struct StateDef {
     pub initial: E,
     /// Derivative in terms of symbols.
     pub deriv: E,
+    /// For a storage element: its output (C: effort, I: flow) in symbols and the nominal
+    /// magnitude of that output; the state's nominal is `co / |d output / d state|`.
+    /// `None`: nominal 1 (signal blocks, energy integrals).
+    pub nominal_of: Option<(E, f64)>,
 }
 
 /// The unknown output of a storage element in derivative causality.

@@ -6,7 +6,7 @@ use crate::causality::{CausalityResult, EffortSetter, StorageCausality};
 use crate::expr::print::{to_latex, to_text};
 use crate::expr::tape::Tape;
 use crate::expr::{Pool, Var, E};
-use crate::graph::{ElementKind, Model, RLaw, StorageLaw};
+use crate::graph::{Atol, ElementKind, Model, RLaw, StorageLaw};
 use std::cell::RefCell;
 
 /// An algebraic loop (or a set of derivative-causality unknowns) found and solved.
@@ -113,6 +113,18 @@ impl Tapes {
     }
 }
 
+/// How the nominal magnitude of a state is found.
+#[derive(Clone, Copy, Debug)]
+enum Nominal {
+    /// Written in `[simulation.nominal]`.
+    Given(f64),
+    /// `co / |slope|` with the slope d output / d state (an expression) at the initial
+    /// state; the element's output has nominal magnitude `co`.
+    Slope(E, f64),
+    /// 1 in the state's units.
+    Unit,
+}
+
 /// A compiled model, ready to simulate.
 pub struct System {
     /// Model name.
@@ -121,6 +133,7 @@ pub struct System {
     state_names: Vec<String>,
     initial: Vec<E>,
     x0: Vec<f64>,
+    nominal: Vec<Nominal>,
     params: Vec<f64>,
     param_names: Vec<String>,
     derived: Vec<Option<E>>,
@@ -288,6 +301,7 @@ pub(crate) fn build(
                 name: name.into(),
                 initial: zero,
                 deriv: d,
+                nominal_of: None,
             });
             derivs.push(d);
         }
@@ -327,6 +341,30 @@ pub(crate) fn build(
                 states[i].name
             )));
         }
+    }
+
+    // ---- nominal magnitudes: an override by name, or co / |d output / d state|
+    let mut nominal = Vec::with_capacity(states.len());
+    for (i, st) in states.iter().enumerate() {
+        let given = model
+            .sim
+            .nominal
+            .states
+            .iter()
+            .rev()
+            .find(|(n, _, _)| *n == st.name);
+        nominal.push(match (given, st.nominal_of) {
+            (Some(&(_, v, _)), _) => Nominal::Given(v),
+            (None, Some((out, co))) => {
+                let o = subst_syms(&mut pool, out);
+                if pool.depends_on(o, |v| matches!(v, Var::Unknown(_))) {
+                    Nominal::Unit
+                } else {
+                    Nominal::Slope(pool.diff(o, Var::State(i as u32)), co)
+                }
+            }
+            (None, None) => Nominal::Unit,
+        });
     }
 
     // ---- Jacobian (exact, sparse): row by row over each row's dependencies
@@ -464,6 +502,7 @@ pub(crate) fn build(
         state_names: states.iter().map(|s| s.name.clone()).collect(),
         initial: states.iter().map(|s| s.initial).collect(),
         x0: vec![0.0; n],
+        nominal,
         param_names: model.params.iter().map(|p| p.name.clone()).collect(),
         derived: model.params.iter().map(|p| p.derived).collect(),
         params,
@@ -572,6 +611,50 @@ impl System {
     /// Current parameter values (SI).
     pub fn param_values(&self) -> &[f64] {
         &self.params
+    }
+
+    /// The nominal magnitude of each state (its SI units), from `[simulation.nominal]` and
+    /// the storage laws (see [`crate::graph::Nominals`]) at the current parameters and the
+    /// initial state. A slope that is zero or not finite there (a dead band, an end stop
+    /// not yet touched) falls back to |x0| (or 1 when x0 = 0).
+    pub fn nominals(&self) -> Vec<f64> {
+        let p = &self.params;
+        let x0 = &self.x0;
+        self.nominal
+            .iter()
+            .zip(x0)
+            .map(|(n, &x)| {
+                let v = match *n {
+                    Nominal::Given(v) => v,
+                    Nominal::Slope(d, co) => {
+                        let s = self.pool.eval(d, &|v| match v {
+                            Var::Param(j) => p[j as usize],
+                            Var::State(j) => x0[j as usize],
+                            _ => 0.0,
+                        });
+                        co / s.abs()
+                    }
+                    Nominal::Unit => 1.0,
+                };
+                if v.is_finite() && v > 0.0 {
+                    v
+                } else if x != 0.0 && x.is_finite() {
+                    x.abs()
+                } else {
+                    1.0
+                }
+            })
+            .collect()
+    }
+
+    /// Absolute tolerances for [`crate::solve::SolverOptions::atol`]: `[a]` (one value for
+    /// every state) for [`Atol::Value`]`(a)`, `rtol *
+    /// nominal_i` for [`Atol::Nominal`].
+    pub fn absolute_tolerances(&self, atol: &Atol, rtol: f64) -> Vec<f64> {
+        match atol {
+            Atol::Value(a) => vec![*a],
+            Atol::Nominal => self.nominals().into_iter().map(|v| rtol * v).collect(),
+        }
     }
 
     /// Change a parameter (SI value); derived parameters and the initial state follow.

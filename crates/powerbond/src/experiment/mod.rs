@@ -176,8 +176,9 @@ pub struct Experiment {
     pub dt_out: Option<f64>,
     /// Relative tolerance override.
     pub rtol: Option<f64>,
-    /// Absolute tolerance override.
-    pub atol: Option<f64>,
+    /// Absolute tolerance override (a value, or `"nominal"`: rtol times each state's
+    /// nominal magnitude).
+    pub atol: Option<crate::graph::Atol>,
     /// Solver override.
     pub solver: Option<String>,
     /// `[simulation] energy = true`: add the energy columns (E_stored, P_in, P_diss, E_in,
@@ -415,7 +416,14 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
                         "t_end" => ex.t_end = Some(positive(&map, vv, &w)?),
                         "dt_out" => ex.dt_out = Some(positive(&map, vv, &w)?),
                         "rtol" => ex.rtol = Some(positive(&map, vv, &w)?),
-                        "atol" => ex.atol = Some(positive(&map, vv, &w)?),
+                        "atol" => {
+                            ex.atol = Some(match vv.get_ref() {
+                                DeValue::String(s) if s.trim().eq_ignore_ascii_case("nominal") => {
+                                    crate::graph::Atol::Nominal
+                                }
+                                _ => crate::graph::Atol::Value(positive(&map, vv, &w)?),
+                            })
+                        }
                         "solver" => {
                             let s = text(&map, vv, &w)?;
                             if let Err(e) = s.parse::<Method>() {
@@ -963,7 +971,10 @@ pub fn run_with_progress(
     let opts = SolverOptions {
         method,
         rtol: ex.rtol.unwrap_or(model.sim.rtol),
-        atol: vec![ex.atol.unwrap_or(model.sim.atol)],
+        atol: sys.absolute_tolerances(
+            ex.atol.as_ref().unwrap_or(&model.sim.atol),
+            ex.rtol.unwrap_or(model.sim.rtol),
+        ),
         t0: model.sim.t_start,
         t_end: ex.t_end.unwrap_or(model.sim.t_end),
         dt_out: ex.dt_out.unwrap_or(model.sim.dt_out),
@@ -1248,4 +1259,34 @@ fn check_freq(ex: &Experiment, fr: &FrequencyResponse) -> Vec<Check> {
             make_check(ex, a, a.metric.clone(), v)
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::Atol;
+
+    fn with_atol(line: &str) -> Result<Experiment, ModelError> {
+        let text = format!(
+            "[experiment]\nname = \"e\"\nmodel = \"m.toml\"\nkind = \"time\"\n\n[simulation]\n{line}\n"
+        );
+        read_experiment_str("e.toml", &text)
+    }
+
+    #[test]
+    fn atol_is_a_value_or_nominal() {
+        assert_eq!(
+            with_atol("atol = 1e-9").unwrap().atol,
+            Some(Atol::Value(1e-9))
+        );
+        assert_eq!(
+            with_atol("atol = \"nominal\"").unwrap().atol,
+            Some(Atol::Nominal)
+        );
+        for bad in ["atol = 0", "atol = \"tight\"", "atol = -1.0"] {
+            let e = with_atol(bad).expect_err(bad);
+            assert!(e.to_string().contains("atol"), "{bad}: {e}");
+            assert_eq!(e.loc.line, 7, "{bad}: {e}");
+        }
+    }
 }

@@ -9,6 +9,7 @@
 //! from which.
 
 use crate::expr::{Pool, Var, E};
+use crate::units::Dimension;
 use std::fmt;
 
 /// Physical domain of a port.
@@ -49,6 +50,49 @@ impl Domain {
         "hydraulic",
         "signal",
     ];
+
+    /// Dimensions of effort, flow, displacement (integral of flow) and momentum (integral
+    /// of effort); `None` for signals.
+    pub fn dimensions(self) -> Option<[Dimension; 4]> {
+        Some(match self {
+            Domain::Translation => [
+                Dimension::FORCE,
+                Dimension::VELOCITY,
+                Dimension::LENGTH,
+                Dimension::MOMENTUM,
+            ],
+            Domain::Rotation => [
+                Dimension::TORQUE,
+                Dimension::ANGULAR_VELOCITY,
+                Dimension::ANGLE,
+                Dimension::TORQUE.mul(Dimension::TIME),
+            ],
+            Domain::Electrical => [
+                Dimension::VOLTAGE,
+                Dimension::CURRENT,
+                Dimension::CHARGE,
+                Dimension::VOLTAGE.mul(Dimension::TIME),
+            ],
+            Domain::Hydraulic => [
+                Dimension::PRESSURE,
+                Dimension::VOLUME_FLOW,
+                Dimension::VOLUME,
+                Dimension::PRESSURE.mul(Dimension::TIME),
+            ],
+            Domain::Signal => return None,
+        })
+    }
+
+    /// Default nominal (effort, flow) magnitudes in SI units, for nominal absolute
+    /// tolerances: 1 in SI units for mechanics and electrics (the Modelica default nominal),
+    /// 1 bar and 6 l/min (1e5 Pa, 1e-4 m^3/s) for hydraulics, where 1 Pa and 1 m^3/s are far
+    /// from any real circuit; 1 for signals.
+    pub fn default_nominal(self) -> (f64, f64) {
+        match self {
+            Domain::Hydraulic => (1e5, 1e-4),
+            _ => (1.0, 1.0),
+        }
+    }
 
     /// Canonical name.
     pub fn name(self) -> &'static str {
@@ -300,10 +344,84 @@ pub struct SimSettings {
     pub dt_out: f64,
     /// Relative tolerance.
     pub rtol: f64,
-    /// Absolute tolerance (in the units of each state).
-    pub atol: f64,
+    /// Absolute tolerance: one value for every state, or from each state's nominal magnitude.
+    pub atol: Atol,
+    /// Typical magnitudes of the domains' efforts and flows, and of single states, for
+    /// `atol = "nominal"` (`[simulation.nominal]`).
+    pub nominal: Nominals,
     /// Solver name (see `powerbond simulate --help`).
     pub solver: String,
+}
+
+/// The absolute tolerance of the integrator.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Atol {
+    /// The same absolute tolerance on every state, in the state's SI units.
+    Value(f64),
+    /// `atol_i = rtol * nominal_i` with the nominal magnitude of each state (see
+    /// [`Nominals`]): the tolerance follows the size of each state, so a hose split into
+    /// more segments (smaller volumes and momenta per segment) keeps the same accuracy per
+    /// segment in pressure and flow.
+    Nominal,
+}
+
+impl Atol {
+    /// Read `"nominal"` or a positive number (SI, units allowed: `"1e-9"`).
+    pub fn parse(s: &str) -> Result<Atol, String> {
+        let s = s.trim();
+        if s.eq_ignore_ascii_case("nominal") {
+            return Ok(Atol::Nominal);
+        }
+        let v = crate::units::parse_quantity(s)
+            .map(|q| q.value)
+            .map_err(|e| format!("atol '{s}': expected a positive number or \"nominal\" ({e})"))?;
+        Atol::value(v)
+    }
+
+    /// A positive, finite value.
+    pub fn value(v: f64) -> Result<Atol, String> {
+        if v.is_finite() && v > 0.0 {
+            Ok(Atol::Value(v))
+        } else {
+            Err(format!("atol {v} must be positive and finite"))
+        }
+    }
+}
+
+impl fmt::Display for Atol {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Atol::Value(v) => write!(f, "{v:e}"),
+            Atol::Nominal => f.write_str("nominal"),
+        }
+    }
+}
+
+/// Typical magnitudes for nominal absolute tolerances.
+///
+/// The nominal magnitude of a state follows from its element: a linear C with capacity C
+/// stores `q = C e`, so its nominal is `C * e_nom` of its domain; a linear I with inertance I,
+/// `I * f_nom`; a storage whose state is the effort (or flow) itself, `e_nom` (or `f_nom`); a
+/// nonlinear law, `e_nom / |de/dq|` at the initial state (or `f_nom / |df/dp|`); a signal
+/// block's state, 1. An entry in `states` replaces the derived value of that state.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Nominals {
+    /// Per domain: nominal effort and flow (SI), replacing [`Domain::default_nominal`].
+    pub domains: Vec<(Domain, f64, f64)>,
+    /// Per state (`element.q`, `element.p`, `element.e`, `block.x`): the nominal magnitude
+    /// in the state's SI units, with where it was written.
+    pub states: Vec<(String, f64, Loc)>,
+}
+
+impl Nominals {
+    /// Nominal (effort, flow) of a domain: the model's own or the default.
+    pub fn of(&self, d: Domain) -> (f64, f64) {
+        self.domains
+            .iter()
+            .rev()
+            .find(|(dd, _, _)| *dd == d)
+            .map_or_else(|| d.default_nominal(), |&(_, e, f)| (e, f))
+    }
 }
 
 impl Default for SimSettings {
@@ -313,7 +431,8 @@ impl Default for SimSettings {
             t_end: 1.0,
             dt_out: 0.01,
             rtol: 1e-6,
-            atol: 1e-9,
+            atol: Atol::Value(1e-9),
+            nominal: Nominals::default(),
             solver: "auto".into(),
         }
     }

@@ -13,33 +13,7 @@ use std::collections::HashMap;
 
 /// Effort, flow, displacement and momentum dimensions of a domain.
 fn domain_dims(d: Domain) -> Option<[Dimension; 4]> {
-    Some(match d {
-        Domain::Translation => [
-            Dimension::FORCE,
-            Dimension::VELOCITY,
-            Dimension::LENGTH,
-            Dimension::MOMENTUM,
-        ],
-        Domain::Rotation => [
-            Dimension::TORQUE,
-            Dimension::ANGULAR_VELOCITY,
-            Dimension::ANGLE,
-            Dimension::TORQUE.mul(Dimension::TIME),
-        ],
-        Domain::Electrical => [
-            Dimension::VOLTAGE,
-            Dimension::CURRENT,
-            Dimension::CHARGE,
-            Dimension::VOLTAGE.mul(Dimension::TIME),
-        ],
-        Domain::Hydraulic => [
-            Dimension::PRESSURE,
-            Dimension::VOLUME_FLOW,
-            Dimension::VOLUME,
-            Dimension::PRESSURE.mul(Dimension::TIME),
-        ],
-        Domain::Signal => return None,
-    })
+    d.dimensions()
 }
 
 const EFFORT: usize = 0;
@@ -1227,6 +1201,36 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
             limit,
             message: m.message.clone(),
         });
+    }
+    // ---- [simulation.nominal]: every state name must name a state of the model
+    let model = &ctx.model;
+    let state_names: Vec<&str> = model
+        .elements
+        .iter()
+        .filter_map(|e| e.stored)
+        .chain(model.block_states.iter().map(|b| b.sym))
+        .map(|s| model.symbols[s as usize].name.as_str())
+        .collect();
+    for (name, _, loc) in &model.sim.nominal.states {
+        if !state_names.contains(&name.as_str()) {
+            let mut close: Vec<&str> = state_names
+                .iter()
+                .copied()
+                .filter(|s| s.split('.').next() == name.split('.').next())
+                .collect();
+            if close.is_empty() {
+                close = state_names.iter().copied().take(8).collect();
+            }
+            return Err(err(
+                ErrorKind::UnknownName,
+                &floc(loc),
+                format!(
+                    "[simulation.nominal]: '{name}' is neither a domain ({}) nor a state of the model (states such as {})",
+                    Domain::NAMES[..4].join(", "),
+                    close.join(", ")
+                ),
+            ));
+        }
     }
     let _ = &ctx.file;
     Ok(ctx.model)

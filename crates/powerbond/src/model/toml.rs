@@ -231,6 +231,104 @@ impl<'s> Reader<'s> {
         })
     }
 
+    /// `atol`: a positive number (or quantity text) or `"nominal"`.
+    fn atol(&self, v: &SV<'_>, what: &str) -> Result<crate::graph::Atol, ModelError> {
+        use crate::graph::Atol;
+        let at = v.span().start;
+        let a = match v.get_ref() {
+            DeValue::String(s) if s.trim().eq_ignore_ascii_case("nominal") => Atol::Nominal,
+            _ => {
+                let x = self.number(v, what)?;
+                Atol::value(x).map_err(|e| {
+                    self.err(
+                        ErrorKind::NonPhysical,
+                        at,
+                        format!("{what}: {e} (or \"nominal\": rtol times the nominal magnitude of each state)"),
+                    )
+                })?
+            }
+        };
+        Ok(a)
+    }
+
+    /// `[simulation.nominal]`: `domain = { effort = .., flow = .. }` (units of the
+    /// domain's effort and flow) or `"state.name" = value` (SI units of the state).
+    fn nominals(&self, v: &SV<'_>) -> Result<crate::graph::Nominals, ModelError> {
+        use crate::graph::{Domain, Nominals};
+        let mut out = Nominals::default();
+        for (k, kv) in self.table(v, "[simulation.nominal]")?.iter() {
+            let key = k.get_ref().to_string();
+            let at = kv.span().start;
+            let positive = |x: f64, what: &str| -> Result<f64, ModelError> {
+                if x.is_finite() && x > 0.0 {
+                    Ok(x)
+                } else {
+                    Err(self.err(
+                        ErrorKind::NonPhysical,
+                        at,
+                        format!("{what} is {x}: a nominal magnitude must be positive and finite"),
+                    ))
+                }
+            };
+            match Domain::parse(&key) {
+                Some(d) => {
+                    let Some(dims) = d.dimensions() else {
+                        return Err(self.err(
+                            ErrorKind::Domain,
+                            k.span().start,
+                            "[simulation.nominal]: signals carry no effort or flow; give a signal block's state its nominal by the state's name (`block.x = 1.0`)",
+                        ));
+                    };
+                    let (mut e, mut f) = d.default_nominal();
+                    for (fk, fv) in self
+                        .table(kv, &format!("[simulation.nominal] {key}"))?
+                        .iter()
+                    {
+                        let what = format!("[simulation.nominal] {key}.{}", fk.get_ref());
+                        let (slot, dim) = match fk.get_ref().as_ref() {
+                            "effort" => (&mut e, dims[0]),
+                            "flow" => (&mut f, dims[1]),
+                            other => {
+                                return Err(self.err(
+                                    ErrorKind::UnknownKey,
+                                    fk.span().start,
+                                    format!("unknown key '{other}' in [simulation.nominal] {key} (expected effort, flow)"),
+                                ))
+                            }
+                        };
+                        let x = match self.value(fv, &what)?.value {
+                            Value::Number(x) => x,
+                            Value::Text(s) => {
+                                crate::units::parse_expecting(&s, dim).map_err(|e| {
+                                    self.err(
+                                        ErrorKind::Unit,
+                                        fv.span().start,
+                                        format!("{what}: {e}"),
+                                    )
+                                })?
+                            }
+                            _ => {
+                                return Err(self.err(
+                                    ErrorKind::Type,
+                                    fv.span().start,
+                                    format!("{what} must be a number or a quantity"),
+                                ))
+                            }
+                        };
+                        *slot = positive(x, &what)?;
+                    }
+                    out.domains.push((d, e, f));
+                }
+                None => {
+                    let what = format!("[simulation.nominal] '{key}'");
+                    let x = positive(self.number(kv, &what)?, &what)?;
+                    out.states.push((key, x, self.loc(k.span().start)));
+                }
+            }
+        }
+        Ok(out)
+    }
+
     fn number(&self, v: &SV<'_>, what: &str) -> Result<f64, ModelError> {
         match self.value(v, what)?.value {
             Value::Number(x) => Ok(x),
@@ -536,7 +634,8 @@ pub fn read_model_str(file: &str, text: &str) -> Result<ModelSpec, ModelError> {
                         "t_end" => spec.sim.t_end = r.number(sv, &what)?,
                         "dt_out" => spec.sim.dt_out = r.number(sv, &what)?,
                         "rtol" => spec.sim.rtol = r.number(sv, &what)?,
-                        "atol" => spec.sim.atol = r.number(sv, &what)?,
+                        "atol" => spec.sim.atol = r.atol(sv, &what)?,
+                        "nominal" => spec.sim.nominal = r.nominals(sv)?,
                         "solver" => {
                             let s = r.string(sv, &what)?;
                             if let Err(e) = s.parse::<crate::solve::Method>() {
@@ -553,7 +652,7 @@ pub fn read_model_str(file: &str, text: &str) -> Result<ModelSpec, ModelError> {
                                 ErrorKind::UnknownKey,
                                 sk.span().start,
                                 format!(
-                                    "unknown key '{other}' in [simulation] (expected t_start, t_end, dt_out, rtol, atol, solver)"
+                                    "unknown key '{other}' in [simulation] (expected t_start, t_end, dt_out, rtol, atol, nominal, solver)"
                                 ),
                             ))
                         }
@@ -567,8 +666,8 @@ pub fn read_model_str(file: &str, text: &str) -> Result<ModelSpec, ModelError> {
                 if s.dt_out <= 0.0 {
                     return Err(bad("[simulation] dt_out must be positive"));
                 }
-                if s.rtol <= 0.0 || s.atol <= 0.0 {
-                    return Err(bad("[simulation] rtol and atol must be positive"));
+                if !(s.rtol > 0.0 && s.rtol.is_finite()) {
+                    return Err(bad("[simulation] rtol must be positive"));
                 }
             }
             other => {

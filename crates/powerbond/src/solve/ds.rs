@@ -1,13 +1,13 @@
 //! Adapter to the `diffsol` integrators (BDF, ESDIRK34, TR-BDF2, Tsit45).
 //!
-//! Each segment builds a fresh `diffsol` problem at the restart point. Our exact Jacobian
-//! enters through the Jacobian-vector product closure: `diffsol` probes it once with NaN
-//! vectors to get the structural pattern (which is exactly ours, since `0 · NaN = NaN`) and
-//! then assembles its matrix column-colour by column-colour; [`Counted`] caches the model's
+//! Each segment builds a fresh `diffsol` problem at the restart point from
+//! [`Equations`]: the model's right-hand side, its Jacobian-vector product and the exact
+//! structural pattern of its Jacobian (from the compiled model, not probed). `diffsol`
+//! assembles its matrix column-colour by column-colour; [`Counted`] caches the model's
 //! Jacobian values per `(t, x)`, so each assembly costs exactly one model Jacobian. Below
-//! [`super::SPARSE_THRESHOLD`] states the matrix is dense (nalgebra, dense LU), from it on sparse
-//! (faer CSC, sparse LU). `diffsol`'s own root finder is not used: the driver locates roots
-//! on `diffsol`'s interpolant.
+//! [`super::SPARSE_THRESHOLD`] states the matrix is dense (nalgebra, dense LU), from it on
+//! sparse (faer CSC, [`PlainSparseLu`]). `diffsol`'s own root finder is not used: the
+//! driver locates roots on `diffsol`'s interpolant.
 
 use std::cell::RefCell;
 use std::marker::PhantomData;
@@ -15,12 +15,14 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use diffsol::error::OdeSolverError;
 use diffsol::{
-    DiffsolError, FaerSparseLU, FaerSparseMat, NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations,
+    DiffsolError, FaerSparseMat, NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations,
     OdeSolverMethod, OdeSolverStopReason, Vector,
 };
 
 use super::counted::Counted;
 use super::driver::{Ctx, SegEnd, Stepper};
+use super::ds_eqn::Equations;
+use super::sparse_lu::PlainSparseLu;
 use super::{Method, Solution, SolveError};
 
 pub(crate) fn segment(
@@ -75,22 +77,14 @@ macro_rules! typed_segment {
                 .h0
                 .unwrap_or(remaining)
                 .min(opts.h_max.unwrap_or(f64::INFINITY));
+            let eqn = Equations::<$m>::new(c, x_start)
+                .map_err(|msg| SolveError::Integrator { t: t0, msg })?;
             let mut problem = OdeBuilder::<$m>::new()
                 .t0(t0)
                 .rtol(opts.rtol)
                 .atol(atol)
                 .h0(h0)
-                .rhs_implicit(
-                    move |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| c.rhs(t, x, y),
-                    move |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
-                        c.jvp(t, x, v, y)
-                    },
-                )
-                .init(
-                    move |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&x_start),
-                    n,
-                )
-                .build()
+                .build_from_eqn(eqn)
                 .map_err(|e| map_err(ctx, e, t0, 0.0))?;
             // the driver counts steps over all segments itself
             problem.ode_options.max_number_timesteps = usize::MAX;
@@ -132,7 +126,7 @@ macro_rules! typed_segment {
 }
 
 typed_segment!(segment_dense, NalgebraMat<f64>, NalgebraLU<f64>);
-typed_segment!(segment_sparse, FaerSparseMat<f64>, FaerSparseLU<f64>);
+typed_segment!(segment_sparse, FaerSparseMat<f64>, PlainSparseLu);
 
 fn map_err(ctx: &Ctx<'_, '_>, e: DiffsolError, t: f64, h: f64) -> SolveError {
     if let Some(nf) = ctx.nonfinite_cause() {

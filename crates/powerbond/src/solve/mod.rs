@@ -31,7 +31,9 @@
 mod counted;
 mod driver;
 mod ds;
+mod ds_eqn;
 mod fixed;
+mod sparse_lu;
 #[cfg(test)]
 mod tests;
 
