@@ -599,29 +599,25 @@ fn main() {
         }
         return;
     }
-    if args.iter().any(|a| a == "--scaling-only") {
-        let cfg = Cfg {
-            quick: false,
-            reps: 5,
-        };
-        let mut table = Table::default();
-        if let Err(e) = scaling_section(&cfg, &mut table) {
-            eprintln!("error: {e}");
+    type Section = fn(&Cfg, &mut Table) -> Result<(), String>;
+    for (flag, section) in [
+        ("--scaling-only", scaling_section as Section),
+        ("--compile-only", compile_section),
+    ] {
+        if args.iter().any(|a| a == flag) {
+            let cfg = Cfg {
+                quick: false,
+                reps: 5,
+            };
+            let mut table = Table::default();
+            let res = section(&cfg, &mut table);
+            table.print();
+            if let Err(e) = res {
+                eprintln!("error: {e}");
+                std::process::exit(3);
+            }
+            return;
         }
-        table.print();
-        return;
-    }
-    if args.iter().any(|a| a == "--compile-only") {
-        let cfg = Cfg {
-            quick: false,
-            reps: 5,
-        };
-        let mut table = Table::default();
-        if let Err(e) = compile_section(&cfg, &mut table) {
-            eprintln!("error: {e}");
-        }
-        table.print();
-        return;
     }
     if args.iter().any(|a| a == "-h" || a == "--help") {
         println!(
