@@ -544,7 +544,7 @@ fn load_with(file: &Path, sets: &[String]) -> Result<Model, Failure> {
 }
 
 /// Check the time and tolerance options before running.
-fn check_options(o: &SolverOptions) -> Result<(), Failure> {
+fn check_options(o: &SolverOptions, states: &[String]) -> Result<(), Failure> {
     let bad = |m: String| Err(bad_input(anyhow::anyhow!(m)));
     if !(o.t0.is_finite() && o.t_end.is_finite()) || o.t_end <= o.t0 {
         return bad(format!(
@@ -561,8 +561,14 @@ fn check_options(o: &SolverOptions) -> Result<(), Failure> {
     if !(o.rtol.is_finite() && o.rtol > 0.0) {
         return bad(format!("rtol {} must be positive", o.rtol));
     }
-    if o.atol.iter().any(|a| !(a.is_finite() && *a > 0.0)) {
-        return bad(format!("atol {:?} must be positive", o.atol));
+    // a value given as atol is checked where it is read; a bad entry here is rtol times a
+    // nominal magnitude that underflowed
+    if let Some(i) = o.atol.iter().position(|a| !(a.is_finite() && *a > 0.0)) {
+        return bad(format!(
+            "the absolute tolerance of the state {} is {} (rtol times its nominal magnitude): it must be positive; give it a larger nominal in [simulation.nominal]",
+            states.get(i).map_or("?", String::as_str),
+            o.atol[i]
+        ));
     }
     if let Some(w) = o.wall_clock_limit {
         if w.is_zero() {
@@ -610,7 +616,7 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         },
         ..SolverOptions::default()
     };
-    check_options(&opts)?;
+    check_options(&opts, sys.state_names())?;
     let result = progress::simulate(&sys, &opts, &model.name, a.quiet);
     // Write what was computed, even after a failure.
     match &a.out {

@@ -126,7 +126,13 @@ fn domain_and_state_nominals_replace_the_defaults() {
 
 #[test]
 fn bad_nominal_settings_name_the_place() {
-    let cases: [(&str, ErrorKind, &str); 6] = [
+    let cases: [(&str, ErrorKind, &str); 8] = [
+        ("\"V.q\" = \"1 bar\"", ErrorKind::Type, "plain number"),
+        (
+            "hydraulic = { effort = 1e6 }\nhydraulics = { flow = 1e-3 }",
+            ErrorKind::Duplicate,
+            "given twice",
+        ),
         (
             "\"M.q\" = 1.0",
             ErrorKind::UnknownName,

@@ -403,13 +403,14 @@ impl fmt::Display for Atol {
 /// stores `q = C e`, so its nominal is `C * e_nom` of its domain; a linear I with inertance I,
 /// `I * f_nom`; a storage whose state is the effort (or flow) itself, `e_nom` (or `f_nom`); a
 /// nonlinear law, `e_nom / |de/dq|` at the initial state (or `f_nom / |df/dp|`); a signal
-/// block's state, 1. An entry in `states` replaces the derived value of that state.
+/// block's state, 1. A storage element of no known domain uses `e_nom = f_nom = 1`. An
+/// entry in `states` replaces the derived value of that state.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Nominals {
     /// Per domain: nominal effort and flow (SI), replacing [`Domain::default_nominal`].
     pub domains: Vec<(Domain, f64, f64)>,
-    /// Per state (`element.q`, `element.p`, `element.e`, `block.x`): the nominal magnitude
-    /// in the state's SI units, with where it was written.
+    /// Per state (`element.q`, `element.p`, `element.e`, `element.f`, a block's state):
+    /// the nominal magnitude in the state's SI units, with where it was written.
     pub states: Vec<(String, f64, Loc)>,
 }
 

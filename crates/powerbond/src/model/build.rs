@@ -1219,8 +1219,9 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
                 .filter(|s| s.split('.').next() == name.split('.').next())
                 .collect();
             if close.is_empty() {
-                close = state_names.iter().copied().take(8).collect();
+                close = state_names.to_vec();
             }
+            close.truncate(8);
             return Err(err(
                 ErrorKind::UnknownName,
                 &floc(loc),

@@ -317,11 +317,30 @@ impl<'s> Reader<'s> {
                         };
                         *slot = positive(x, &what)?;
                     }
+                    if out.domains.iter().any(|(dd, _, _)| *dd == d) {
+                        return Err(self.err(
+                            ErrorKind::Duplicate,
+                            k.span().start,
+                            format!("[simulation.nominal]: the {d} domain is given twice (under two of its names)"),
+                        ));
+                    }
                     out.domains.push((d, e, f));
                 }
                 None => {
                     let what = format!("[simulation.nominal] '{key}'");
-                    let x = positive(self.number(kv, &what)?, &what)?;
+                    // a plain number: the state's units depend on its element, which the
+                    // reader does not know, so a unit could not be checked
+                    let x = match self.value(kv, &what)?.value {
+                        Value::Number(x) => x,
+                        _ => {
+                            return Err(self.err(
+                                ErrorKind::Type,
+                                at,
+                                format!("{what} must be a plain number in the state's SI units (m^3 for a hydraulic volume, Pa s for a hydraulic momentum, ...); a unit cannot be checked here"),
+                            ))
+                        }
+                    };
+                    let x = positive(x, &what)?;
                     out.states.push((key, x, self.loc(k.span().start)));
                 }
             }

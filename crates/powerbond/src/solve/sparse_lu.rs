@@ -4,8 +4,10 @@
 //! pivoting) and its sparse triangular solves, with the two row permutations of each solve
 //! done by plain index loops. `diffsol`'s own `FaerSparseLU` calls faer's generic
 //! `permute_rows_in_place`, which copies a one-column right-hand side element by element
-//! through a strided row view: about 90 instructions per element, 38 % of the whole solve
-//! for the hose line in 1,000 segments (callgrind). Here the permutation is ~3.
+//! through a strided row view: about 90 instructions per element, half of the whole solve
+//! for the hose line in 1,000 segments (1,101 M of 2,171 M instructions, callgrind). Here
+//! the permutation costs a few instructions per element. One batch only (powerbond never
+//! batches): the factorisation is of the matrix's first block.
 
 use std::cell::RefCell;
 
@@ -51,6 +53,7 @@ impl LinearSolver<FaerSparseMat<f64>> for PlainSparseLu {
     {
         let (nrows, ncols) = (op.nrows(), op.ncols());
         let a = FaerSparseMat::<f64>::new_from_sparsity(nrows, ncols, op.sparsity(), *op.context());
+        debug_assert_eq!(a.inner().len(), 1, "PlainSparseLu factors one batch");
         // the fill-reducing column ordering of faer's symbolic analysis
         let (col_fwd, col_inv) =
             match factorize_symbolic_lu(a.inner()[0].symbolic(), Default::default()) {
