@@ -274,3 +274,36 @@ fn hose_segment_tolerances_scale_with_the_segment() {
     // the flow tolerance is rtol times the file's nominal flow, 38 L/min
     assert!(close(i10, 1e-6 * (ih / 10.0) * 38e-3 / 60.0), "{i10:e}");
 }
+
+/// A time-varying capacitance: the slope de/dq = 1 / (C0 (1 + t)) is taken at the model's
+/// start time, t = 1 s, so the nominal is e_nom C0 (1 + 1).
+#[test]
+fn nominal_slopes_are_taken_at_the_start_time() {
+    let text = r#"
+[model]
+name = "varying"
+version = 1
+
+[elements]
+U  = { type = "Se", effort = "1 V", domain = "electrical" }
+J  = { type = "1", domain = "electrical" }
+R  = { type = "R", R = "1 Ohm" }
+Cv = { type = "C", effort = "q / (1e-3 * (1 + t))" }
+
+[bonds]
+b1 = "U -> J"
+b2 = "J -> R"
+b3 = "J -> Cv"
+
+[simulation]
+t_start = 1.0
+t_end = 2.0
+atol = "nominal"
+"#;
+    let (sys, _) = system(text);
+    assert!(
+        close(nominal_of(&sys, "Cv.q"), 2e-3),
+        "{}",
+        nominal_of(&sys, "Cv.q")
+    );
+}

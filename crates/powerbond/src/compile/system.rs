@@ -134,6 +134,8 @@ pub struct System {
     initial: Vec<E>,
     x0: Vec<f64>,
     nominal: Vec<Nominal>,
+    /// The model's start time (s), where nominal slopes are evaluated.
+    t_start: f64,
     params: Vec<f64>,
     param_names: Vec<String>,
     derived: Vec<Option<E>>,
@@ -503,6 +505,7 @@ pub(crate) fn build(
         initial: states.iter().map(|s| s.initial).collect(),
         x0: vec![0.0; n],
         nominal,
+        t_start: model.sim.t_start,
         param_names: model.params.iter().map(|p| p.name.clone()).collect(),
         derived: model.params.iter().map(|p| p.derived).collect(),
         params,
@@ -614,9 +617,10 @@ impl System {
     }
 
     /// The nominal magnitude of each state (its SI units), from `[simulation.nominal]` and
-    /// the storage laws (see [`crate::graph::Nominals`]) at the current parameters and the
-    /// initial state. A slope that is zero or not finite there (a dead band, an end stop
-    /// not yet touched) falls back to |x0| (or 1 when x0 = 0).
+    /// the storage laws (see [`crate::graph::Nominals`]) at the current parameters, the
+    /// initial state and the model's start time (inputs and loop unknowns at 0). A slope
+    /// that is zero or not finite there (a dead band, an end stop not yet touched) falls
+    /// back to |x0| (or 1 when x0 = 0).
     pub fn nominals(&self) -> Vec<f64> {
         let p = &self.params;
         let x0 = &self.x0;
@@ -630,6 +634,7 @@ impl System {
                         let s = self.pool.eval(d, &|v| match v {
                             Var::Param(j) => p[j as usize],
                             Var::State(j) => x0[j as usize],
+                            Var::Time => self.t_start,
                             _ => 0.0,
                         });
                         co / s.abs()
