@@ -631,17 +631,7 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
     }
     let solution = result;
     if a.stats {
-        let s = &solution.stats;
-        eprintln!(
-            "steps {} (rejected {}), rhs evaluations {}, Jacobians {}, LU factorisations {}, events {} (restarts {})",
-            s.steps,
-            s.rejected_steps,
-            s.rhs_evals,
-            s.jac_evals,
-            s.lu_factorizations,
-            s.events,
-            s.restarts
-        );
+        eprintln!("{}", solution.stats);
         match &solution.auto {
             Some(a) => eprintln!(
                 "method {} (auto: spectral radius {:.3e} 1/s, stiffness {:.3}, oscillatory pairs {})",

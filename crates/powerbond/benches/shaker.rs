@@ -178,19 +178,6 @@ fn ms(s: f64) -> String {
     }
 }
 
-fn stats_text(s: &SolverStats) -> String {
-    format!(
-        "{} steps ({} rejected), {} rhs, {} jac, {} LU, {} events, {} restarts",
-        s.steps,
-        s.rejected_steps,
-        s.rhs_evals,
-        s.jac_evals,
-        s.lu_factorizations,
-        s.events,
-        s.restarts
-    )
-}
-
 /// Model text -> ready `System` (what the compilation figure times).
 fn compile_text(name: &str, text: &str, set: &[(String, String)]) -> Result<System, String> {
     let mut spec = read_model_str(name, text).map_err(|e| e.to_string())?;
@@ -459,7 +446,7 @@ fn solver_sweep(
         println!(
             "    {name} --solver {sname}: {} ({}){}",
             t.map_or("-".into(), ms),
-            stats_text(&stats),
+            stats,
             err.map_or(String::new(), |e| format!(" FAILED: {e}"))
         );
         times.push((sname, t));
@@ -540,7 +527,7 @@ fn main() {
         match load_experiment("step.toml").map(run) {
             Ok((r, sys)) => println!(
                 "{}; {} roots; tapes {:?}",
-                stats_text(&r.stats),
+                r.stats,
                 sys.n_roots(),
                 sys.tape_sizes()
             ),
@@ -561,7 +548,7 @@ fn main() {
                 }
                 let p = Params::step();
                 let sol = solve(&HandOde::new(p.clone()), &p.initial(), &opts);
-                println!("{}", stats_text(&sol.stats));
+                println!("{}", sol.stats);
             }
             Err(e) => {
                 eprintln!("error: {e}");
@@ -587,7 +574,7 @@ fn main() {
                 "N = {n}: {} states, {}: {}",
                 sys.n_states(),
                 sol.method,
-                stats_text(&sol.stats)
+                sol.stats
             ))
         };
         match run() {
@@ -711,7 +698,7 @@ fn scaling_section(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
                 "  atol {atol}, N = {n}: {} states, {} for {t_end} s ({}){}",
                 sys.n_states(),
                 ms(t),
-                stats_text(&sol.stats),
+                sol.stats,
                 fail.clone()
                     .map_or(String::new(), |e| format!(" FAILED: {e}"))
             );
@@ -854,7 +841,7 @@ fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
         let (t, _) = timed(reps, || solve(&sys, sys.x0(), &opts));
         table.add(
             &format!("{name}: time (bdf)"),
-            format!("{} solve; {}", ms(t), stats_text(&r.stats)),
+            format!("{} solve; {}", ms(t), r.stats),
             "-",
             "info",
         );
@@ -896,7 +883,7 @@ fn run_all(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
                 "{ratio:.2} ({} vs {}; hand: {})",
                 ms(*t_pb),
                 ms(t),
-                stats_text(&sol.stats)
+                sol.stats
             ),
             "<= 1.2",
             pass(ratio <= 1.2),

@@ -263,6 +263,24 @@ pub struct SolverStats {
     pub restarts: usize,
 }
 
+impl std::fmt::Display for SolverStats {
+    /// One line: `steps N (rejected R), rhs evaluations E, Jacobians J, LU factorisations
+    /// L, events V (restarts S)` (what `powerbond simulate --stats` prints).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "steps {} (rejected {}), rhs evaluations {}, Jacobians {}, LU factorisations {}, events {} (restarts {})",
+            self.steps,
+            self.rejected_steps,
+            self.rhs_evals,
+            self.jac_evals,
+            self.lu_factorizations,
+            self.events,
+            self.restarts
+        )
+    }
+}
+
 /// Result of [`solve`].
 #[derive(Debug, Clone)]
 pub struct Solution {
