@@ -180,17 +180,19 @@ fn ms(s: f64) -> String {
 
 /// Model text -> ready `System` (what the compilation figure times).
 fn compile_text(name: &str, text: &str, set: &[(String, String)]) -> Result<System, String> {
+    compile_text_sim(name, text, set).map(|(sys, _)| sys)
+}
+
+/// Model text -> ready `System` and the model file's `[simulation]` settings.
+fn compile_text_sim(
+    name: &str,
+    text: &str,
+    set: &[(String, String)],
+) -> Result<(System, SimSettings), String> {
     let mut spec = read_model_str(name, text).map_err(|e| e.to_string())?;
     for (k, v) in set {
         spec.set(k, v);
     }
-    let model = build(&spec).map_err(|e| e.to_string())?;
-    compile(&model, &CompileOptions::default()).map_err(|e| e.to_string())
-}
-
-/// Model text -> ready `System` and the model file's `[simulation]` settings.
-fn compile_text_sim(name: &str, text: &str) -> Result<(System, SimSettings), String> {
-    let spec = read_model_str(name, text).map_err(|e| e.to_string())?;
     let model = build(&spec).map_err(|e| e.to_string())?;
     let sys = compile(&model, &CompileOptions::default()).map_err(|e| e.to_string())?;
     Ok((sys, model.sim))
@@ -561,7 +563,7 @@ fn main() {
         // one 20 ms run of the hose line with N segments (default 100), for callgrind
         let n: usize = args.get(k + 1).and_then(|v| v.parse().ok()).unwrap_or(100);
         let run = || -> Result<String, String> {
-            let (sys, sim) = compile_text_sim("hose_line.toml", &hose_line_text(n)?)?;
+            let (sys, sim) = compile_text_sim("hose_line.toml", &hose_line_text(n)?, &[])?;
             let opts = SolverOptions {
                 t_end: 0.02,
                 dt_out: 1e-3,
@@ -668,16 +670,17 @@ fn scaling_section(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
     // per segment), and for comparison one scalar atol of 1e-9 on every state (which asks
     // 10x more of each segment flow at N = 1000 than at N = 100).
     let t_end = if cfg.quick { 0.005 } else { 0.02 };
-    for target in [true, false] {
-        let mut per_second = Vec::new();
-        for n in [1usize, 10, 100, 1000] {
-            let text = hose_line_text(n)?;
-            let (sys, sim) = compile_text_sim("hose_line.toml", &text)?;
-            let atol = if target {
-                sim.atol.clone()
-            } else {
-                Atol::Value(1e-9)
-            };
+    // per tolerance mode (the file's, then the scalar 1e-9) and N: (time per simulated
+    // second, time per step, steps), None for a failed run; each N compiled once
+    let mut per_second: [Vec<Option<(f64, f64, usize)>>; 2] = [Vec::new(), Vec::new()];
+    for n in [1usize, 10, 100, 1000] {
+        let text = hose_line_text(n)?;
+        let (sys, sim) = compile_text_sim("hose_line.toml", &text, &[])?;
+        for (mode, atol) in [sim.atol.clone(), Atol::Value(1e-9)]
+            .into_iter()
+            .enumerate()
+        {
+            let target = mode == 0;
             let opts = SolverOptions {
                 t_end,
                 dt_out: 1e-3,
@@ -721,18 +724,21 @@ fn scaling_section(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
                     "info",
                 );
             }
-            per_second.push(fail.is_none().then_some((
+            per_second[mode].push(fail.is_none().then_some((
                 t / t_end,
                 t / sol.stats.steps.max(1) as f64,
                 sol.stats.steps,
             )));
         }
+    }
+    for (mode, runs) in per_second.iter().enumerate() {
+        let target = mode == 0;
         let what = if target {
-            "scaling: time(N=1000) / time(N=100)".to_string()
+            "scaling: time(N=1000) / time(N=100)"
         } else {
-            "scaling with one scalar atol 1e-9: time(N=1000) / time(N=100)".to_string()
+            "scaling with one scalar atol 1e-9: time(N=1000) / time(N=100)"
         };
-        match (per_second[2], per_second[3]) {
+        match (runs[2], runs[3]) {
             (Some((a, step_a, n_a)), Some((b, step_b, n_b))) => {
                 let r = b / a;
                 if target {
@@ -747,13 +753,13 @@ fn scaling_section(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
                         "-",
                         "info",
                     );
-                    table.add(&what, format!("{r:.1}"), "<= 12", pass(r <= 12.0));
+                    table.add(what, format!("{r:.1}"), "<= 12", pass(r <= 12.0));
                 } else {
-                    table.add(&what, format!("{r:.1} (steps {n_a} -> {n_b})"), "-", "info");
+                    table.add(what, format!("{r:.1} (steps {n_a} -> {n_b})"), "-", "info");
                 }
             }
             _ => table.add(
-                &what,
+                what,
                 "a run failed".into(),
                 if target { "<= 12" } else { "-" },
                 if target { "FAIL" } else { "info" },

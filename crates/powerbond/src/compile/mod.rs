@@ -239,18 +239,16 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                         defs[bond.f as usize] = Some(pool.mul(sign, out_sym));
                     }
                     let initial = e.initial.unwrap_or_else(|| pool.c(0.0));
-                    // nominal magnitude: (effort or flow nominal) / |d out / d state|
-                    let co = match e.domains.first().copied().flatten() {
-                        Some(d) if d != crate::graph::Domain::Signal => {
-                            let (en, fl) = model.sim.nominal.of(d);
-                            if is_c {
-                                en
-                            } else {
-                                fl
-                            }
+                    // nominal magnitude: (effort or flow nominal) / |d out / d state|; an
+                    // element of no known domain uses 1
+                    let co = e.domains.first().copied().flatten().map_or(1.0, |d| {
+                        let (en, fl) = model.sim.nominal.of(d);
+                        if is_c {
+                            en
+                        } else {
+                            fl
                         }
-                        _ => 1.0,
-                    };
+                    });
                     states.push(StateDef {
                         name,
                         initial,

@@ -653,8 +653,8 @@ impl System {
     }
 
     /// Absolute tolerances for [`crate::solve::SolverOptions::atol`]: `[a]` (one value for
-    /// every state) for [`Atol::Value`]`(a)`, `rtol *
-    /// nominal_i` for [`Atol::Nominal`].
+    /// every state) for [`Atol::Value`]`(a)`, `rtol * nominal_i` per state for
+    /// [`Atol::Nominal`].
     pub fn absolute_tolerances(&self, atol: &Atol, rtol: f64) -> Vec<f64> {
         match atol {
             Atol::Value(a) => vec![*a],

@@ -418,7 +418,7 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
                         "rtol" => ex.rtol = Some(positive(&map, vv, &w)?),
                         "atol" => {
                             ex.atol = Some(match vv.get_ref() {
-                                DeValue::String(s) if s.trim().eq_ignore_ascii_case("nominal") => {
+                                DeValue::String(s) if crate::graph::Atol::is_nominal(s) => {
                                     crate::graph::Atol::Nominal
                                 }
                                 _ => crate::graph::Atol::Value(positive(&map, vv, &w)?),

@@ -366,10 +366,15 @@ pub enum Atol {
 }
 
 impl Atol {
+    /// Whether `s` is the word that selects [`Atol::Nominal`] (`"nominal"`, any case).
+    pub fn is_nominal(s: &str) -> bool {
+        s.trim().eq_ignore_ascii_case("nominal")
+    }
+
     /// Read `"nominal"` or a positive number (SI, units allowed: `"1e-9"`).
     pub fn parse(s: &str) -> Result<Atol, String> {
         let s = s.trim();
-        if s.eq_ignore_ascii_case("nominal") {
+        if Atol::is_nominal(s) {
             return Ok(Atol::Nominal);
         }
         let v = crate::units::parse_quantity(s)

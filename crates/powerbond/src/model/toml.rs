@@ -236,7 +236,7 @@ impl<'s> Reader<'s> {
         use crate::graph::Atol;
         let at = v.span().start;
         let a = match v.get_ref() {
-            DeValue::String(s) if s.trim().eq_ignore_ascii_case("nominal") => Atol::Nominal,
+            DeValue::String(s) if Atol::is_nominal(s) => Atol::Nominal,
             _ => {
                 let x = self.number(v, what)?;
                 Atol::value(x).map_err(|e| {
@@ -276,7 +276,7 @@ impl<'s> Reader<'s> {
                         return Err(self.err(
                             ErrorKind::Domain,
                             k.span().start,
-                            "[simulation.nominal]: signals carry no effort or flow; give a signal block's state its nominal by the state's name (`block.x = 1.0`)",
+                            "[simulation.nominal]: signals carry no effort or flow; give a signal block's state its nominal by the state's name in quotes (`\"block.x\" = 1.0`)",
                         ));
                     };
                     let (mut e, mut f) = d.default_nominal();
