@@ -299,10 +299,10 @@ fn docs_errors_md_covers_every_error_kind() {
     let doc = std::fs::read_to_string(&doc_path).expect("docs/errors.md");
     let mut missing = Vec::new();
     for (file, name) in [
-        ("model/error.rs", "ErrorKind"),
+        ("spec/error.rs", "ErrorKind"),
         ("compile/mod.rs", "CompileError"),
         ("causality/mod.rs", "CausalityError"),
-        ("units.rs", "UnitError"),
+        ("units/mod.rs", "UnitError"),
         ("solve/mod.rs", "SolveError"),
         ("analysis/mod.rs", "AnalysisError"),
         ("expr/tape.rs", "TapeError"),

@@ -78,4 +78,5 @@ pub mod model;
 pub mod monitor;
 pub mod sim;
 pub mod solve;
+pub mod spec;
 pub mod units;

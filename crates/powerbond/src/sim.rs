@@ -1,5 +1,7 @@
 //! Running a compiled [`System`] and collecting its outputs.
 
+pub mod monitor;
+
 use crate::compile::System;
 use crate::solve::{solve, AutoChoice, Method, OdeSystem, SolveError, SolverOptions, SolverStats};
 use std::fmt::Write as _;
@@ -45,7 +47,7 @@ pub struct SimResult {
     /// What stopped the run early, if anything (the rows computed before are kept).
     pub error: Option<SolveError>,
     /// Guard rails that held during the run (see [`crate::monitor`]); not failures.
-    pub warnings: Vec<crate::monitor::Warning>,
+    pub warnings: Vec<monitor::Warning>,
     /// The integration method actually used (what `auto` resolved to).
     pub method: Method,
     /// With `--solver auto`: the stiffness figures the choice was based on.
@@ -239,7 +241,7 @@ fn finish(sys: &System, sol: crate::solve::Solution, opts: &SolverOptions) -> Si
         (Some(_), Some((t, msg))) => Some(SolveError::Integrator { t, msg }),
         (e, _) => e,
     };
-    let warnings = crate::monitor::evaluate(sys, &sol.t, &sol.x, &rows, opts);
+    let warnings = monitor::evaluate(sys, &sol.t, &sol.x, &rows, opts);
     SimResult {
         warnings,
         names: sys.output_names().to_vec(),

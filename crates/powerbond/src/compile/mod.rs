@@ -10,10 +10,12 @@
 //! are linear and are eliminated the same way, which leaves one state with the
 //! combined parameter (m1 + m2, J1 + r^2 J2, C1 + C2, L + K^2 C).
 
+mod monitor;
 mod newton;
 mod resolve;
 mod system;
 
+pub use monitor::MonitorInfo;
 pub use system::{CausalReport, EnergyColumns, LoopInfo, StrokeInfo, System, TapeSizes};
 
 use crate::causality::{self, CausalBond, CausalNode, EffortSetter, NodeKind, RPreference};

@@ -1,6 +1,7 @@
 //! The compiled system: states, right-hand side, Jacobian, outputs, events, energy.
 
 use super::resolve::ResolvedModel;
+use super::MonitorInfo;
 use super::{CompileError, CompileOptions, DerivUnknown, StateDef};
 use crate::causality::{CausalityResult, EffortSetter, StorageCausality};
 use crate::expr::print::{to_latex, to_text};
@@ -156,7 +157,7 @@ pub struct System {
     stored_energy0: f64,
     /// Guard rails (see [`crate::monitor`]); their quantity and limit pairs are the
     /// `monitors` tape.
-    monitors: Vec<crate::monitor::MonitorInfo>,
+    monitors: Vec<MonitorInfo>,
 }
 
 impl std::fmt::Debug for System {
@@ -453,7 +454,7 @@ pub(crate) fn build(
         }
         monitor_exprs.push(q);
         monitor_exprs.push(l);
-        monitors.push(crate::monitor::MonitorInfo {
+        monitors.push(MonitorInfo {
             name: m.name.clone(),
             kind: m.kind,
             message: m.message.clone(),
@@ -812,7 +813,7 @@ impl System {
     }
 
     /// The guard rails of this system (see [`crate::monitor`]).
-    pub fn monitors(&self) -> &[crate::monitor::MonitorInfo] {
+    pub fn monitors(&self) -> &[MonitorInfo] {
         &self.monitors
     }
 

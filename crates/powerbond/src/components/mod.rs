@@ -16,7 +16,7 @@ pub mod hydraulic;
 pub mod signal;
 
 use crate::graph::{Domain, Loc};
-use crate::model::{ErrorKind, Field, ItemSpec, ModelError, ModelSpec, ParamSpec, Spanned, Value};
+use crate::spec::{ErrorKind, Field, ItemSpec, ModelError, ModelSpec, ParamSpec, Spanned, Value};
 use crate::units::{self, Dimension};
 use std::collections::HashMap;
 
@@ -234,7 +234,7 @@ impl<'a> Expansion<'a> {
 
     /// Add a bond between two inner elements (local names, optionally with `.p1`/`.p2`).
     pub fn bond(&mut self, from: &str, to: &str) {
-        self.spec.bonds.push(crate::model::BondSpec {
+        self.spec.bonds.push(crate::spec::BondSpec {
             name: None,
             from: self.q(from),
             from_loc: self.loc.clone(),
@@ -256,11 +256,11 @@ impl<'a> Expansion<'a> {
         &mut self,
         local: &str,
         quantity: &str,
-        kind: crate::monitor::MonitorKind,
+        kind: crate::graph::MonitorKind,
         limit: &str,
         message: &str,
     ) {
-        self.spec.monitors.push(crate::monitor::MonitorSpec {
+        self.spec.monitors.push(crate::spec::MonitorSpec {
             name: self.q(local),
             quantity: quantity.to_string(),
             kind,

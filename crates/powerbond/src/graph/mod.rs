@@ -8,6 +8,10 @@
 //! and time; the compiler decides, after causality assignment, which symbol is computed
 //! from which.
 
+mod monitor;
+
+pub use monitor::{Monitor, MonitorKind};
+
 use crate::expr::{Pool, Var, E};
 use crate::units::Dimension;
 use std::fmt;
@@ -470,7 +474,7 @@ pub struct Model {
     /// Default simulation settings.
     pub sim: SimSettings,
     /// Guard rails: conditions reported as warnings after a run.
-    pub monitors: Vec<crate::monitor::Monitor>,
+    pub monitors: Vec<Monitor>,
 }
 
 impl Model {

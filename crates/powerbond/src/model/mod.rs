@@ -3,13 +3,13 @@
 //! The format is TOML, described with examples in docs/model-format.md.
 
 mod build;
-mod error;
-mod spec;
 mod toml;
 
+pub use crate::spec::{
+    BondSpec, ErrorKind, Field, ItemSpec, ModelError, ModelSpec, MonitorSpec, OutputSpec,
+    ParamSpec, SourceMap, Spanned, Value,
+};
 pub use build::{build, BLOCK_TYPES, ELEMENT_TYPES};
-pub use error::{ErrorKind, ModelError, SourceMap};
-pub use spec::{BondSpec, Field, ItemSpec, ModelSpec, OutputSpec, ParamSpec, Spanned, Value};
 pub(crate) use toml::guard_text;
 pub use toml::{
     read_model_file, read_model_str, text_of, FORMAT_VERSION, MAX_FILE_BYTES, MAX_NESTING,

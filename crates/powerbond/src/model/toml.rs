@@ -1,8 +1,10 @@
 //! Reading the TOML model format into a [`ModelSpec`] (see docs/model-format.md).
 
-use super::error::{ErrorKind, ModelError, SourceMap};
-use super::spec::{BondSpec, Field, ItemSpec, ModelSpec, OutputSpec, ParamSpec, Spanned, Value};
 use crate::graph::Loc;
+use crate::spec::{
+    BondSpec, ErrorKind, Field, ItemSpec, ModelError, ModelSpec, OutputSpec, ParamSpec, SourceMap,
+    Spanned, Value,
+};
 use toml::de::{DeTable, DeValue};
 
 /// The model format version this reader understands.
@@ -715,7 +717,7 @@ pub fn read_model_file(path: &std::path::Path) -> Result<ModelSpec, ModelError> 
     let file = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|e| {
         ModelError::new(
-            ErrorKind::Syntax,
+            ErrorKind::Io,
             Loc {
                 file: file.clone(),
                 line: 0,
@@ -735,7 +737,7 @@ pub fn text_of<'a>(file: &str, bytes: &'a [u8]) -> Result<&'a str, ModelError> {
         let prefix = std::str::from_utf8(&bytes[..good]).unwrap_or("");
         let map = SourceMap::new(file, prefix);
         ModelError::new(
-            ErrorKind::Syntax,
+            ErrorKind::Encoding,
             map.loc(good),
             "the file is not UTF-8 text (binary data?)",
         )

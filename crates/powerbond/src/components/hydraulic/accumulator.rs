@@ -1,9 +1,9 @@
-//! Gas-charged accumulator with a polytropic gas law (spec section 7).
+//! Gas-charged accumulator with a polytropic gas law.
 
 use super::cylinder::check;
 use crate::components::{ComponentDef, Expansion, ParamDef, PortDef, SignalDef};
 use crate::graph::Domain;
-use crate::model::ModelError;
+use crate::spec::ModelError;
 use crate::units::Dimension;
 
 /// `accumulator`: gas-charged (bladder/piston) accumulator behind a laminar inlet.
@@ -11,7 +11,9 @@ pub static ACCUMULATOR: ComponentDef = ComponentDef {
     type_name: "accumulator",
     category: "hydraulic",
     summary: "gas-charged accumulator, polytropic gas law, laminar inlet",
-    doc: r#"A gas-charged accumulator (Arvani et al. 2011, figure 10; project spec section 7).
+    doc: r#"A gas-charged accumulator (the three accumulators of Arvani et al. 2011, section 2.5
+and figure 10, which gives no equations for them; the polytropic gas law below is the
+project's model).
 
 The liquid volume `V_l` is the stored quantity of a nonlinear C element; the gas
 (precharge `p_0` at the gas volume `V_0`) is compressed polytropically:
@@ -33,12 +35,15 @@ The inlet is a laminar resistance `R_in` in series (a 1-junction between the por
     V_l0 = V_0 (1 - (p_0/p_init)^(1/kappa))    if p_init > p_0
     V_l0 = (p_init - p_0) V_eps / beta          otherwise
 
-Pressures are gauge, as in the spec (the precharge law is applied to gauge pressures).
+Pressures are gauge, as everywhere in the shaker model (the precharge law is applied to
+gauge pressures).
 Checked at expansion (literal values): `V_0 > 0`, `p_0 > 0`, `kappa > 0`, `R_in > 0`,
 `V_eps > 0`.
 
-Sources: Arvani et al. (2011), section 2.5 and figure 10 (three accumulators);
-precharge, volumes and inlet resistance are the project's assumed defaults (spec section 7)."#,
+Sources: Arvani et al. (2011), section 2.5 and figure 10 (three accumulators); the gas
+law, the precharge, the volumes and the inlet resistance are the project's (*assumed*):
+V_0 = 1 L and p_0 = 14 MPa at the supply, 0.5 L and 0.1 MPa at the return in the
+shaker's full circuit."#,
     ports: &[PortDef {
         name: "port",
         domain: Domain::Hydraulic,

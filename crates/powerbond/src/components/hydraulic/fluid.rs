@@ -1,7 +1,7 @@
 //! Fluid properties shared by the hydraulic components.
 
 use crate::components::{ComponentDef, ParamDef};
-use crate::model::ModelError;
+use crate::spec::ModelError;
 use crate::units::Dimension;
 
 /// `fluid`: density, viscosity and bulk modulus of the oil, referred to by every

@@ -3,7 +3,7 @@
 use super::cylinder::{check, literal};
 use crate::components::{ComponentDef, Expansion, ParamDef, PortDef, SignalDef};
 use crate::graph::Domain;
-use crate::model::{ErrorKind, ModelError};
+use crate::spec::{ErrorKind, ModelError};
 use crate::units::Dimension;
 
 /// Most segments a hose may be split into.
@@ -15,8 +15,9 @@ pub static HOSE: ComponentDef = ComponentDef {
     category: "hydraulic",
     summary: "lumped hose: compliance (oil + wall), laminar friction, fluid inertia",
     doc: r#"A hose of inner diameter `D` and length `L` from port `a` (the valve end) to port
-`b` (the far end), lumped into `segments` equal segments (Arvani et al. 2011, section 2.4;
-project spec section 7). Per hose:
+`b` (the far end), lumped into `segments` equal segments (Arvani et al. 2011, section 2.4:
+compliance of the oil and of the radially expanding wall, wall friction after Hölcke 2002,
+fluid inertia after Karnopp, Margolis and Rosenberg 2006). Per hose:
 
     A = pi D^2 / 4
     1/beta_h = 1/beta + D/(E t_wall)        (oil compressibility + radial wall expansion)
@@ -226,7 +227,7 @@ fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
     ex.monitor(
         "cavitation",
         &lowest,
-        crate::monitor::MonitorKind::Below,
+        crate::graph::MonitorKind::Below,
         &p_vap,
         "a segment pressure of the hose fell below the vapour pressure: the oil would cavitate, which this linear hose model does not represent",
     );

@@ -2,7 +2,7 @@
 
 use crate::components::{ComponentDef, Expansion, ParamDef, PortDef, SignalDef};
 use crate::graph::Domain;
-use crate::model::ModelError;
+use crate::spec::ModelError;
 use crate::units::Dimension;
 
 /// `laminar_restriction`: q = (p_a - p_b) / R.

@@ -2,7 +2,7 @@
 
 use crate::components::{ComponentDef, Expansion, ParamDef, PortDef, SignalDef};
 use crate::graph::Domain;
-use crate::model::ModelError;
+use crate::spec::ModelError;
 use crate::units::Dimension;
 
 /// `orifice`: turbulent orifice between ports `a` and `b`.
@@ -10,8 +10,9 @@ pub static ORIFICE: ComponentDef = ComponentDef {
     type_name: "orifice",
     category: "hydraulic",
     summary: "turbulent orifice, q = Cd A sqrt(2/rho) sroot(p_a - p_b)",
-    doc: "Flow from `a` to `b`: `q = Cd * A * sqrt(2 / rho) * sroot(p_a - p_b, dp_lam)` with \
-the regularised root `sroot(dp, d) = dp / (dp^2 + d^2)^(1/4)`, which tends to \
+    doc: "Flow from `a` to `b`: `q = Cd * A * sqrt(2 / rho) * sroot(p_a - p_b, dp_lam)`, the \
+turbulent sharp-edged orifice equation (Merritt 1967, Hydraulic Control Systems, chapter 3; \
+Cd = 0.61 is its classic sharp-edged value) with the project's regularised root `sroot(dp, d) = dp / (dp^2 + d^2)^(1/4)`, which tends to \
 sign(dp) sqrt(|dp|) above `dp_lam` and is linear (laminar) below it, so the Jacobian \
 stays finite at zero pressure drop. An MR element on a 1-junction between the two port 0-junctions. \
 The input `opening` (0..1) scales the area when given.",

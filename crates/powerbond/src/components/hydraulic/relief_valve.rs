@@ -2,7 +2,7 @@
 
 use crate::components::{ComponentDef, Expansion, ParamDef, PortDef, SignalDef};
 use crate::graph::Domain;
-use crate::model::ModelError;
+use crate::spec::ModelError;
 use crate::units::Dimension;
 
 /// `relief_valve`: q = K_rv max(0, (p_in - p_out) - p_crack).
@@ -10,8 +10,9 @@ pub static RELIEF_VALVE: ComponentDef = ComponentDef {
     type_name: "relief_valve",
     category: "hydraulic",
     summary: "pressure relief valve, q = K_rv max(0, p_in - p_out - p_crack)",
-    doc: r#"Pressure relief valve from port `in` to port `out` (spec section 4; the port
-relief valves A -> T and B -> T of Arvani et al. 2011, figure 10):
+    doc: r#"Pressure relief valve from port `in` to port `out` (the port relief valves A -> T
+and B -> T of Arvani et al. 2011, section 2.3 and figures 9-10, which bleed fluid when the
+pressure exceeds a threshold; the linear characteristic below is the project's):
 
     q = K_rv * max(0, (p_in - p_out) - p_crack)
 
@@ -20,7 +21,7 @@ pressure-flow characteristic of conductance `K_rv`; it never flows backwards.
 An MR element on a 1-junction between two inner 0-junctions that are the ports, so the
 direction of the outer bonds does not matter; `q` is positive from `in` to `out`.
 
-Defaults (*assumed*, spec section 4): `p_crack` 24 MPa, `K_rv` 1e-9 m^3/(s Pa)."#,
+Defaults (*assumed*: the paper gives no values): `p_crack` 24 MPa, `K_rv` 1e-9 m^3/(s Pa)."#,
     ports: &[
         PortDef {
             name: "in",

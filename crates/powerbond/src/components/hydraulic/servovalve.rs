@@ -3,7 +3,7 @@
 
 use crate::components::{ComponentDef, Expansion, ParamDef, PortDef, SignalDef};
 use crate::graph::Domain;
-use crate::model::ModelError;
+use crate::spec::ModelError;
 use crate::units::Dimension;
 
 /// `servovalve`: four-way critically centred flow-control servovalve.
@@ -61,7 +61,7 @@ The defaults of `f_V` and `peak_dB` are the values equivalent to `omega_V` and `
 
 **Derived parameters**: `K_V`, `K_VPL`, `K_VRL`, `omega`, `zeta`.
 
-**Defaults** (docs: spec section 2): `Q_N` 38 L/min and `dP_N` 70 bar (*assumed*, the
+**Defaults**: `Q_N` 38 L/min and `dP_N` 70 bar (*assumed*, the
 datasheet is not at hand), `rho_V` 1 (paper), `dp_lam` 1e4 Pa (*assumed*), `G_ST`
 1e-12 m^3/(s Pa) (the paper's "infinitesimal leakage"), `R_c` 40 Ohm, `L_c` 0.05 H,
 `i_rated` 30 mA (*assumed*), `zeta_V` 0.48 (paper: 1.5 dB peaking), `omega_V`
@@ -351,7 +351,7 @@ fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
     ex.output("q_B", &q_b);
 
     // Guard rails (warnings): the valve saturates.
-    use crate::monitor::MonitorKind::Above;
+    use crate::graph::MonitorKind::Above;
     let spool = format!("abs({})", ex.q("x_v"));
     // 1e-3 above the travel limit, so a spool that settles exactly at the limit (a rated
     // command held) is not reported at every instant because of round-off.

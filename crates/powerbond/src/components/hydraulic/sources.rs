@@ -2,7 +2,7 @@
 
 use crate::components::{ComponentDef, Expansion, ParamDef, PortDef, SignalDef};
 use crate::graph::Domain;
-use crate::model::ModelError;
+use crate::spec::ModelError;
 use crate::units::Dimension;
 
 /// `pressure_source`: an ideal pressure P at port `out`, or P behind a laminar

@@ -1,8 +1,8 @@
 //! Feedforward PID position controller with filtered derivatives, output limit and
-//! anti-windup (spec section 5, Arvani et al. 2011 section 3).
+//! anti-windup (the feedforward PID of Arvani et al. 2011, section 3, after Caputo 1996).
 
 use crate::components::{ComponentDef, Expansion, ParamDef, SignalDef};
-use crate::model::ModelError;
+use crate::spec::ModelError;
 use crate::units::Dimension;
 
 const PER_M: Dimension = Dimension::new(-1, 0, 0, 0, 0, 0, 0);
@@ -16,8 +16,8 @@ pub static PID: ComponentDef = ComponentDef {
     type_name: "pid",
     category: "signal",
     summary: "feedforward PID (filtered derivative, velocity/acceleration feedforward, output limit, anti-windup)",
-    doc: r#"Position controller of the shaker (spec section 5; Arvani et al. 2011, section 3,
-after Caputo 1996). With the reference `r` and the measurement `y` (both in m):
+    doc: r#"Position controller of the shaker: the feedforward PID of Arvani et al. (2011),
+section 3, after Caputo (1996). With the reference `r` and the measurement `y` (both in m):
 
 ```text
 e        = r - y
@@ -55,8 +55,9 @@ integral' = e   otherwise
 written `if(u_raw > u_max, min(e, 0), if(u_raw < u_min, max(e, 0), e))`. Setting
 `anti_windup = 0` integrates `e` always (for comparison). `integral(0) = 0`.
 
-**Defaults** (spec section 5 table): K_p = 40 1/m, K_i = 0, K_d = 0, K_v = 2.5 s/m, K_a = 0,
-limits -1..1 (the normalised valve command). Assumptions not in the paper, marked as such:
+**Defaults** (the project's shaker controller; the paper does not give its gains, so they
+are *assumed*): K_p = 40 1/m, K_i = 0, K_d = 0, K_v = 2.5 s/m, K_a = 0, limits -1..1 (the
+normalised valve command). Further assumptions not in the paper:
 the derivative filter time constant T_f = 2 ms, the conditional-integration anti-windup
 rule, and the use of one filter time constant for the error and the reference derivatives.
 

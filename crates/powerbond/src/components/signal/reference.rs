@@ -1,7 +1,7 @@
 //! Reference generators with exact time derivatives (for the controller feedforward).
 
 use crate::components::{ComponentDef, Expansion, ParamDef, SignalDef};
-use crate::model::{ErrorKind, ModelError, Spanned, Value};
+use crate::spec::{ErrorKind, ModelError, Spanned, Value};
 use crate::units::Dimension;
 
 const OUTPUTS: &[SignalDef] = &[

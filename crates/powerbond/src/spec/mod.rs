@@ -1,10 +1,19 @@
 //! The model as written: names and strings with their places, before validation.
 //!
-//! The file reader fills a [`ModelSpec`]; so can Rust code (see the builder methods) and
-//! component expansion. [`ModelSpec::build`](super::build) validates it into a
-//! [`crate::graph::Model`].
+//! The file reader ([`crate::model::read_model_str`]) fills a [`ModelSpec`]; so can Rust
+//! code (see the builder methods) and component expansion ([`crate::components`]).
+//! [`crate::model::build`] validates it into a [`crate::graph::Model`]. The errors of
+//! reading and validating ([`ModelError`]) live here too, so that every stage from the
+//! reader to the builder reports with the same type.
+//!
+//! This module sits below [`crate::components`] and [`crate::model`]: loading a model is
+//! read (model) → expand components (components) → build (model), all on these types.
 
-use crate::graph::{Loc, SimSettings};
+mod error;
+
+pub use error::{ErrorKind, ModelError, SourceMap};
+
+use crate::graph::{Loc, MonitorKind, SimSettings};
 
 /// A value as written: a number (SI), a text (a quantity with unit or an expression),
 /// or a list.
@@ -163,7 +172,7 @@ pub struct ModelSpec {
     /// Simulation defaults.
     pub sim: SimSettings,
     /// Guard rails declared by components (warnings, not failures).
-    pub monitors: Vec<crate::monitor::MonitorSpec>,
+    pub monitors: Vec<MonitorSpec>,
     /// Parameter overrides (`--set NAME=VALUE`), applied after component expansion and
     /// validated like values written in the file.
     pub overrides: Vec<(String, String)>,
@@ -264,4 +273,22 @@ fn item(name: &str, type_name: &str, fields: &[(&str, Spanned)]) -> ItemSpec {
         loc: Loc::default(),
         component: None,
     }
+}
+
+/// A monitor (guard rail) as written by a component: expressions as text, names
+/// qualified. [`crate::model::build`] turns it into a [`crate::graph::Monitor`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct MonitorSpec {
+    /// Qualified name (`cyl.cavitation_A`).
+    pub name: String,
+    /// The watched quantity: an expression of the model.
+    pub quantity: String,
+    /// Which side of the limit is the trouble.
+    pub kind: MonitorKind,
+    /// The limit: an expression of the model (usually of parameters).
+    pub limit: String,
+    /// What it means, for the user.
+    pub message: String,
+    /// Where the declaring instance is.
+    pub loc: Loc,
 }

@@ -6,8 +6,13 @@ use std::fmt;
 /// What kind of problem a [`ModelError`] reports (stable, for tests and tools).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ErrorKind {
-    /// The file is not valid TOML, or not text.
+    /// The text is not valid TOML (or too large or too deeply nested to read).
     Syntax,
+    /// The file could not be read (missing, unreadable, a directory, ...): a problem of
+    /// the environment, not of the model; the place is the file with line 0.
+    Io,
+    /// The file is not UTF-8 text (binary data?); the place is the first bad byte.
+    Encoding,
     /// A value has the wrong TOML type (a table where a string was expected, ...).
     Type,
     /// Unknown element, block or component type.

@@ -1,0 +1,114 @@
+//! Validation: [`ModelSpec`] → [`Model`], stage by stage.
+//!
+//! Components are expanded and `--set` overrides applied first; then, in order:
+//! names and parameters ([`params`]), element types, keys and domains
+//! ([`elements::declare`]), bonds, ports and domains ([`bonds`]), the names of the
+//! elements' quantities, the signal names ([`blocks::declare`]), the elements' laws
+//! ([`elements::laws`]), the signal blocks ([`blocks`]) and the outputs, monitors and
+//! per-state tolerances ([`outputs`]). Each stage reports the first problem it finds, with
+//! its place; a later stage may rely on what the earlier ones checked.
+//!
+//! Element types and signal block types are tables ([`elements::ELEMENTS`],
+//! [`blocks::BLOCKS`]): one entry per type with its names, the keys it accepts and its
+//! builder; the unknown-type and unknown-key messages list what the tables hold.
+
+mod blocks;
+mod bonds;
+mod ctx;
+mod elements;
+mod outputs;
+mod params;
+
+use crate::graph::{Loc, Model};
+use crate::spec::{ModelError, ModelSpec};
+use ctx::Ctx;
+use std::collections::HashMap;
+
+/// The element types the reader accepts, for messages (the names in
+/// [`elements::ELEMENTS`], then their modulated forms).
+pub const ELEMENT_TYPES: &str = "Se, Sf, C, I, R, TF, GY, 0, 1, MSe, MSf, MC, MI, MR, MTF, MGY";
+
+/// The signal block types the reader accepts, for messages (the names in
+/// [`blocks::BLOCKS`]).
+pub const BLOCK_TYPES: &str = "constant, gain, sum, product, integrator, first_order, second_order, transfer_function, limiter, step, ramp, sine, chirp, table, expression";
+
+/// Validate a model as written: expand its components, apply its overrides, and check and
+/// translate every parameter, element, bond, signal block and output into a [`Model`].
+/// The first problem found is returned with its place (file, line and column).
+pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
+    let mut spec = spec.clone();
+    crate::components::expand_all(&mut spec)?;
+    params::apply_overrides(&mut spec)?;
+    let file = spec.file.clone();
+    let floc = |l: &Loc| -> Loc {
+        let mut l = l.clone();
+        if l.file.is_empty() {
+            l.file = file.clone();
+        }
+        l
+    };
+    let mut ctx = Ctx {
+        model: Model {
+            name: spec.name.clone(),
+            description: spec.description.clone(),
+            sim: spec.sim.clone(),
+            ..Default::default()
+        },
+        names: HashMap::new(),
+    };
+    if spec.name.is_empty() {
+        ctx.model.name = std::path::Path::new(&file)
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| "model".into());
+    }
+
+    let seen = params::check_names(&spec, &floc)?;
+    params::params(&mut ctx, &spec, &seen, &floc)?;
+    let defs = elements::declare(&mut ctx, &spec, &floc)?;
+    let kinds: Vec<elements::Kind> = defs.iter().map(|d| d.kind).collect();
+    bonds::connect(&mut ctx, &spec, &kinds, &floc)?;
+    elements::name_quantities(&mut ctx, &spec, &defs)?;
+    let block_syms = blocks::declare(&mut ctx, &spec, &floc)?;
+    elements::laws(&mut ctx, &spec, &defs, &floc)?;
+    for (b, &out) in spec.blocks.iter().zip(&block_syms) {
+        blocks::build_block(&mut ctx, b, out, &floc)?;
+    }
+    outputs::outputs(&mut ctx, &spec, &floc)?;
+    Ok(ctx.model)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_type_lists_are_the_tables() {
+        assert_eq!(ELEMENT_TYPES, elements::element_types());
+        assert_eq!(BLOCK_TYPES, blocks::block_types());
+    }
+
+    #[test]
+    fn every_spelling_of_a_type_names_one_entry() {
+        let mut spellings = Vec::new();
+        for d in elements::ELEMENTS {
+            for n in std::iter::once(d.name)
+                .chain(d.modulated)
+                .chain(d.aliases.iter().copied())
+            {
+                let found = elements::element_def(n).map(|x| x.name);
+                assert_eq!(found, Some(d.name), "{n}");
+                spellings.push(n);
+            }
+        }
+        for d in blocks::BLOCKS {
+            assert_eq!(blocks::block_def(d.name).map(|x| x.name), Some(d.name));
+            spellings.push(d.name);
+        }
+        let n = spellings.len();
+        spellings.sort_unstable();
+        spellings.dedup();
+        assert_eq!(spellings.len(), n, "a type name is used twice");
+        assert!(elements::element_def("Q").is_none() && blocks::block_def("Gain").is_none());
+    }
+}
