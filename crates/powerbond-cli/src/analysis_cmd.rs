@@ -5,50 +5,17 @@
 //! a malformed CSV, a missing column), 3 when the analysis itself fails (no steady state,
 //! a failed simulation to the operating point, a pole on the imaginary axis).
 
-use crate::{bad_input, load_with, model_place, plot, Failure};
+use crate::{bad_input, load_with, plot, Failure};
 use anyhow::{anyhow, Context};
-use powerbond::analysis::{self, AnalysisError, LinearModel, Matrix, Mode};
-use powerbond::compile::{compile, CompileOptions, System};
+use powerbond::analysis::{
+    self, AnalysisError, FoundOperatingPoint, LinearModel, Matrix, Mode, OperatingPoint,
+    OperatingPointRequest,
+};
+use powerbond::compile::{CompileOptions, System};
 use powerbond::graph::Model;
-use powerbond::solve::{Method, SolverOptions};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-
-/// Where to linearise.
-#[derive(Clone, Debug, PartialEq)]
-pub enum At {
-    /// The model's initial state at its start time.
-    Initial,
-    /// A steady state found by Newton from the initial state.
-    Steady,
-    /// The state at this time (s) of a simulation from the initial state.
-    Time(f64),
-}
-
-fn parse_at(s: &str) -> Result<At, String> {
-    let v = s.trim();
-    match v {
-        "initial" => return Ok(At::Initial),
-        "steady" => return Ok(At::Steady),
-        _ => {}
-    }
-    if let Some(rest) = v.strip_prefix("t=") {
-        let num = rest.trim();
-        let num = num.strip_suffix('s').map(str::trim_end).unwrap_or(num);
-        if let Ok(t) = num.parse::<f64>() {
-            if t.is_finite() {
-                return Ok(At::Time(t));
-            }
-        }
-        return Err(format!(
-            "'{s}': the time after 't=' must be a finite number of seconds, e.g. t=0.5"
-        ));
-    }
-    Err(format!(
-        "'{s}': expected initial, steady or t=T (T in s, e.g. t=0.5)"
-    ))
-}
 
 /// The operating point and the model options shared by `linearize` and `bode`.
 #[derive(clap::Args)]
@@ -58,8 +25,8 @@ pub struct OperatingPointArgs {
     /// Operating point: `initial` (the initial state at the start time), `steady` (a steady
     /// state found by Newton from the initial state, inputs at zero) or `t=T` (the state at
     /// time T in s of a simulation with the model's [simulation] settings).
-    #[arg(long, default_value = "initial", value_name = "initial|steady|t=T", value_parser = parse_at)]
-    pub at: At,
+    #[arg(long, default_value = "initial", value_name = "initial|steady|t=T", value_parser = powerbond::analysis::parse_operating_point)]
+    pub at: OperatingPoint,
     /// Override a parameter: NAME=VALUE, the value with an optional unit ("R=2 kOhm").
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
@@ -170,32 +137,16 @@ pub struct MetricsArgs {
     pub t_step: Option<f64>,
 }
 
-/// The exit code an analysis error deserves: 2 for a bad request, 3 for a failed analysis.
+/// An analysis error: a bad request (exit 2) or a failed analysis (exit 3).
 fn analysis_failure(e: AnalysisError) -> Failure {
-    let code = match e {
-        AnalysisError::UnknownOutput { .. }
-        | AnalysisError::UnknownInput { .. }
-        | AnalysisError::Dimension { .. }
-        | AnalysisError::InvalidArgument(_)
-        | AnalysisError::Signal { .. } => 2,
-        _ => 3,
-    };
-    Failure {
-        code,
-        err: e.into(),
-    }
+    crate::failure(e)
 }
 
 /// A model compiled with linearisation inputs, and the chosen operating point.
 struct Prepared {
     model: Model,
     sys: System,
-    t: f64,
-    x: Vec<f64>,
-    /// "the initial state", "a steady state", ...
-    what: String,
-    /// Extra lines about how the operating point was found.
-    notes: Vec<String>,
+    op: FoundOperatingPoint,
 }
 
 fn prepare(
@@ -204,7 +155,7 @@ fn prepare(
     outputs: &[&str],
 ) -> Result<Prepared, Failure> {
     let model = load_with(&op.file, &op.set)?;
-    let sys = compile(
+    let sys = powerbond::error::compile_placed(
         &model,
         &CompileOptions {
             energy: false,
@@ -212,7 +163,7 @@ fn prepare(
             ..Default::default()
         },
     )
-    .map_err(|e| bad_input(anyhow!("{}: {e}", model_place(&model))))?;
+    .map_err(crate::failure)?;
     // Check the outputs before a possibly long search for the operating point.
     let known = sys.output_names();
     for o in outputs {
@@ -223,122 +174,46 @@ fn prepare(
             }));
         }
     }
-    let t0 = model.sim.t_start;
-    if !op.hold.is_empty() && op.at != At::Steady {
-        return Err(bad_input(anyhow!(
-            "--hold {}: holding states applies to the steady-state search (--at steady)",
-            op.hold.join(", ")
-        )));
-    }
-    if op.settle.is_some() && op.at != At::Steady {
-        return Err(bad_input(anyhow!(
-            "--settle applies to the steady-state search (--at steady)"
-        )));
-    }
-    if let Some(ts) = op.settle {
-        if !(ts.is_finite() && ts > 0.0) {
-            return Err(bad_input(anyhow!(
-                "--settle {ts}: must be a positive time in s"
-            )));
-        }
-    }
-    let (t, x, what, notes) = match op.at {
-        At::Initial => (
-            t0,
-            sys.x0().to_vec(),
-            "the initial state".to_string(),
-            vec![],
-        ),
-        At::Steady => {
-            let guess = match op.settle {
-                Some(ts) => {
-                    let opts = solver_options(&model, &sys)?;
-                    let mut x =
-                        analysis::state_at(&sys, opts.t0 + ts, &opts).map_err(analysis_failure)?;
-                    for h in &op.hold {
-                        if let Some(i) = sys.state_names().iter().position(|s| s == h) {
-                            x[i] = sys.x0()[i];
-                        }
-                    }
-                    x
-                }
-                None => sys.x0().to_vec(),
-            };
-            let ss = analysis::steady_state_with(
-                &sys,
-                &guess,
-                t0,
-                &analysis::SteadyStateOptions {
-                    hold: op.hold.clone(),
-                    ..Default::default()
-                },
-            )
-            .map_err(analysis_failure)?;
-            let from = match op.settle {
-                Some(ts) => format!("the state simulated at t = {} s", fmt_num(t0 + ts)),
-                None => "the initial state".to_string(),
-            };
-            let mut notes = vec![format!(
-                "steady state found by Newton from {from} in {}, largest |dx/dt| {}",
-                plural(ss.iterations, "iteration"),
-                fmt_num(ss.residual)
-            )];
-            if !ss.undetermined.is_empty() {
-                notes.push(format!(
-                    "warning: the equations leave {} undetermined; they keep their initial values",
-                    ss.undetermined.join(", ")
-                ));
-            }
-            if !op.hold.is_empty() {
-                notes.push(format!(
-                    "held at their initial values (their derivative is not zero): {}",
-                    op.hold.join(", ")
-                ));
-            }
-            (t0, ss.x, "a steady state".to_string(), notes)
-        }
-        At::Time(t) => {
-            let opts = solver_options(&model, &sys)?;
-            if t < opts.t0 {
-                return Err(bad_input(anyhow!(
-                    "--at t={t}: the time must not precede the start time {} s",
-                    opts.t0
-                )));
-            }
-            let x = analysis::state_at(&sys, t, &opts).map_err(analysis_failure)?;
-            (
-                t,
-                x,
-                format!("the state of a simulation at t = {} s", fmt_num(t)),
-                vec![],
-            )
-        }
+    let req = OperatingPointRequest {
+        at: op.at.clone(),
+        hold: op.hold.clone(),
+        settle: op.settle,
     };
+    // Flag names in the messages of a bad combination.
+    req.validate().map_err(|e| {
+        let m = e.to_string();
+        let m = m
+            .replace("invalid argument: hold ", "--hold ")
+            .replace("invalid argument: settle", "--settle")
+            .replace("(at = steady)", "(--at steady)");
+        bad_input(anyhow!(m))
+    })?;
+    let opts = match op.at {
+        OperatingPoint::Initial => None,
+        _ => Some(
+            powerbond::experiment::solver_options(&model, &sys, &Default::default())
+                .map_err(crate::failure)?,
+        ),
+    };
+    let found = match &opts {
+        Some(o) => analysis::find_operating_point(&sys, &req, o),
+        None => Ok(FoundOperatingPoint {
+            t: model.sim.t_start,
+            x: sys.x0().to_vec(),
+            what: "the initial state".into(),
+            notes: vec![],
+        }),
+    }
+    .map_err(|e| match (&e, &op.at) {
+        (AnalysisError::InvalidArgument(m), OperatingPoint::Time(_)) => {
+            bad_input(anyhow!("--{}", m))
+        }
+        _ => analysis_failure(e),
+    })?;
     Ok(Prepared {
         model,
         sys,
-        t,
-        x,
-        what,
-        notes,
-    })
-}
-
-/// Solver options from the model's [simulation] section.
-fn solver_options(model: &Model, sys: &System) -> Result<SolverOptions, Failure> {
-    let sim = &model.sim;
-    let method: Method = sim
-        .solver
-        .parse()
-        .map_err(|e| bad_input(anyhow!("[simulation] solver: {e}")))?;
-    Ok(SolverOptions {
-        method,
-        rtol: sim.rtol,
-        atol: sys.absolute_tolerances(&sim.atol, sim.rtol),
-        t0: sim.t_start,
-        t_end: sim.t_end,
-        dt_out: sim.dt_out,
-        ..SolverOptions::default()
+        op: found,
     })
 }
 
@@ -346,7 +221,7 @@ fn solver_options(model: &Model, sys: &System) -> Result<SolverOptions, Failure>
 pub fn linearize(a: LinearizeArgs) -> Result<(), Failure> {
     let outputs: Vec<&str> = a.outputs.iter().map(String::as_str).collect();
     let p = prepare(&a.op, &a.inputs, &outputs)?;
-    let lm = analysis::linearize(&p.sys, p.t, &p.x, &outputs).map_err(analysis_failure)?;
+    let lm = analysis::linearize(&p.sys, p.op.t, &p.op.x, &outputs).map_err(analysis_failure)?;
     let format = a.format.unwrap_or(if a.out.is_some() {
         Format::Csv
     } else {
@@ -474,10 +349,10 @@ fn header_text(p: &Prepared, lm: &LinearModel) -> String {
     let mut s = format!(
         "linear model of {} about {} (t = {} s)\n",
         p.model.name,
-        p.what,
-        fmt_num(p.t)
+        p.op.what,
+        fmt_num(p.op.t)
     );
-    for n in &p.notes {
+    for n in &p.op.notes {
         let _ = writeln!(s, "  {n}");
     }
     let _ = writeln!(
@@ -638,26 +513,26 @@ pub fn bode(a: BodeArgs) -> Result<(), Failure> {
     let mut inputs = vec![a.input.clone()];
     inputs.extend(a.rates.iter().cloned());
     let p = prepare(&a.op, &inputs, &[a.output.as_str()])?;
-    let lm =
-        analysis::linearize(&p.sys, p.t, &p.x, &[a.output.as_str()]).map_err(analysis_failure)?;
-    let lm = if a.rates.is_empty() {
-        lm
-    } else {
-        let r: Vec<&str> = a.rates.iter().map(String::as_str).collect();
-        lm.with_rates(&a.input, &r).map_err(analysis_failure)?
-    };
-    let closed_loop = lm.clone();
-    let (lm, output) = if a.loop_ {
-        (
-            lm.loop_transfer(&a.input, &a.output)
-                .map_err(analysis_failure)?,
-            "L".to_string(),
-        )
-    } else {
-        (lm, a.output.clone())
-    };
-    let fr = analysis::bode(&lm, &a.input, &output, a.f_min, a.f_max, a.points)
-        .map_err(analysis_failure)?;
+    let fa = analysis::frequency_response(
+        &p.sys,
+        p.op.t,
+        &p.op.x,
+        &analysis::FrequencyRequest {
+            input: a.input.clone(),
+            output: a.output.clone(),
+            rates: a.rates.clone(),
+            response: if a.loop_ {
+                analysis::Response::Loop
+            } else {
+                analysis::Response::Direct
+            },
+            f_min: a.f_min,
+            f_max: a.f_max,
+            points: a.points,
+        },
+    )
+    .map_err(analysis_failure)?;
+    let (fr, lm, closed_loop, output) = (fa.response, fa.model, fa.closed_loop, fa.output);
     write_file(&a.out, &fr.to_csv())?;
 
     let peak = fr.peak().map_err(analysis_failure)?;
@@ -684,10 +559,10 @@ pub fn bode(a: BodeArgs) -> Result<(), Failure> {
     let mut s = format!(
         "{what} of {} about {} (t = {} s)\n",
         p.model.name,
-        p.what,
-        fmt_num(p.t)
+        p.op.what,
+        fmt_num(p.op.t)
     );
-    for n in &p.notes {
+    for n in &p.op.notes {
         let _ = writeln!(s, "  {n}");
     }
     let _ = writeln!(
@@ -849,46 +724,10 @@ impl std::fmt::Display for Signed {
     }
 }
 
-/// Seven significant digits, trailing zeros dropped; scientific notation outside
-/// [1e-3, 1e7).
-pub fn fmt_num(v: f64) -> String {
-    fmt_sig(v, 7)
-}
+use powerbond::analysis::fmt_num;
 
 fn fmt_short(v: f64) -> String {
-    fmt_sig(v, 4)
-}
-
-fn fmt_sig(v: f64, sig: i32) -> String {
-    if v == 0.0 {
-        return "0".into();
-    }
-    if !v.is_finite() {
-        return format!("{v}");
-    }
-    let a = v.abs();
-    if (1e-3..1e7).contains(&a) {
-        let decimals = (sig - 1 - a.log10().floor() as i32).max(0) as usize;
-        let s = format!("{v:.decimals$}");
-        let s = if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s
-        };
-        if s == "-0" {
-            "0".into()
-        } else {
-            s
-        }
-    } else {
-        let s = format!("{:.*e}", (sig - 1) as usize, v);
-        match s.split_once('e') {
-            Some((m, e)) if m.contains('.') => {
-                format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
-            }
-            _ => s,
-        }
-    }
+    powerbond::analysis::fmt_sig(v, 4)
 }
 
 // ---------------------------------------------------------------- metrics
@@ -1202,10 +1041,9 @@ pub fn metrics(a: MetricsArgs) -> Result<(), Failure> {
         );
     } else if let Err(e) = step {
         // Nothing could be computed.
-        return Err(Failure {
-            code: 3,
-            err: anyhow!("{place}: {e}; give --reference for the tracking error"),
-        });
+        return Err(crate::failed(anyhow!(
+            "{place}: {e}; give --reference for the tracking error"
+        )));
     }
     print!("{s}");
     Ok(())
@@ -1224,16 +1062,6 @@ mod tests {
         assert_eq!(fmt_num(-2.5e7), "-2.5e7");
         assert_eq!(fmt_num(0.5), "0.5");
         assert_eq!(fmt_num(-1e-300), "-1e-300");
-    }
-
-    #[test]
-    fn at() {
-        assert_eq!(parse_at("initial"), Ok(At::Initial));
-        assert_eq!(parse_at("steady"), Ok(At::Steady));
-        assert_eq!(parse_at("t=0.5"), Ok(At::Time(0.5)));
-        assert_eq!(parse_at("t=2 s"), Ok(At::Time(2.0)));
-        assert!(parse_at("t=x").is_err());
-        assert!(parse_at("soon").is_err());
     }
 
     #[test]

@@ -14,9 +14,10 @@ mod sweep;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use powerbond::compile::{compile, CompileOptions, System};
+use powerbond::compile::{CompileOptions, System};
+use powerbond::experiment::SimOverrides;
 use powerbond::graph::Model;
-use powerbond::solve::{Method, SolverOptions};
+use powerbond::solve::Method;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -74,11 +75,13 @@ enum Command {
         #[arg(long, conflicts_with = "name")]
         markdown: bool,
     },
-    /// Run the six scenarios of the electro-hydraulic shaker (Arvani et al. 2011) from the
-    /// copies built into the binary: valve-bode, valve-step, step, sine, relief, full-circuit.
+    #[command(about = shaker_about())]
     Shaker {
         #[command(flatten)]
         run: RunArgs,
+        /// Run only this scenario (repeatable); default: all.
+        #[arg(long = "only", value_name = "NAME")]
+        only: Vec<String>,
     },
     /// Linearise about an operating point (initial state, steady state or a simulated time):
     /// print A, B, C, D with row and column names, the operating point and the poles, or
@@ -140,8 +143,7 @@ struct SimArgs {
     /// Override a parameter: NAME=VALUE, the value with an optional unit ("R=2 kOhm").
     #[arg(long = "set", value_name = "NAME=VALUE")]
     set: Vec<String>,
-    /// Solver: auto, bdf, esdirk, explicit (rk45), rk4:H, rosenbrock:H (fixed step H in s).
-    #[arg(long)]
+    #[arg(long, help = solver_help())]
     solver: Option<String>,
     /// Relative tolerance.
     #[arg(long)]
@@ -167,26 +169,96 @@ struct SimArgs {
     quiet: bool,
 }
 
-/// An error with the exit code it deserves.
+/// How a command failed; [`exit_code`] turns it into the process's exit code.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Exit {
+    /// An I/O or internal problem.
+    Io,
+    /// Bad input: a model or experiment file, an argument, a parameter.
+    BadInput,
+    /// The simulation or analysis failed (what was computed is kept).
+    Failed,
+    /// An acceptance figure of an experiment failed.
+    Acceptance,
+}
+
+/// The one map from failures to exit codes (docs/errors.md): 0 success (no failure),
+/// 1 I/O or internal, 2 bad input, 3 simulation or analysis failed, 4 acceptance failed.
+fn exit_code(e: Exit) -> u8 {
+    match e {
+        Exit::Io => 1,
+        Exit::BadInput => 2,
+        Exit::Failed => 3,
+        Exit::Acceptance => 4,
+    }
+}
+
+impl From<powerbond::Class> for Exit {
+    fn from(c: powerbond::Class) -> Exit {
+        match c {
+            powerbond::Class::BadInput => Exit::BadInput,
+            powerbond::Class::Failed => Exit::Failed,
+            powerbond::Class::Io => Exit::Io,
+        }
+    }
+}
+
+/// An error with the kind of failure it is.
 struct Failure {
-    code: u8,
+    exit: Exit,
     err: anyhow::Error,
 }
 
+/// Any other error (an I/O problem with its context) is an I/O failure.
 impl<E: Into<anyhow::Error>> From<E> for Failure {
     fn from(e: E) -> Self {
         Failure {
-            code: 1,
+            exit: Exit::Io,
             err: e.into(),
         }
     }
 }
 
-fn bad_input(e: impl Into<anyhow::Error>) -> Failure {
+/// A library error, classified by the library.
+fn failure(e: impl Into<powerbond::Error>) -> Failure {
+    let e = e.into();
     Failure {
-        code: 2,
+        exit: e.class().into(),
         err: e.into(),
     }
+}
+
+fn bad_input(e: impl Into<anyhow::Error>) -> Failure {
+    Failure {
+        exit: Exit::BadInput,
+        err: e.into(),
+    }
+}
+
+/// A simulation or analysis that failed.
+fn failed(e: impl Into<anyhow::Error>) -> Failure {
+    Failure {
+        exit: Exit::Failed,
+        err: e.into(),
+    }
+}
+
+/// The help of `powerbond shaker`, from the embedded scenario list.
+fn shaker_about() -> String {
+    let names = runner::shaker_names();
+    format!(
+        "Run the {} scenarios of the electro-hydraulic shaker (Arvani et al. 2011) from the copies built into the binary: {}",
+        names.len(),
+        names.join(", ")
+    )
+}
+
+/// The help of `--solver`, from the library's method names.
+fn solver_help() -> String {
+    format!(
+        "Solver: {} (fixed step h in s); default from the model's [simulation]",
+        powerbond::solve::METHOD_NAMES
+    )
 }
 
 fn main() -> ExitCode {
@@ -195,52 +267,24 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
             eprintln!("error: {:#}", f.err);
-            ExitCode::from(f.code)
+            ExitCode::from(exit_code(f.exit))
         }
     }
 }
 
 fn load(file: &Path) -> Result<Model, Failure> {
-    powerbond::model::load(file).map_err(bad_input)
+    powerbond::model::load(file).map_err(failure)
 }
 
 fn compile_model(model: &Model, energy: bool) -> Result<System, Failure> {
-    compile(
+    powerbond::error::compile_placed(
         model,
         &CompileOptions {
             energy,
             ..Default::default()
         },
     )
-    .map_err(|e| bad_input(anyhow::anyhow!("{}: {e}", error_place(model, &e))))
-}
-
-/// The model's file (or name), for messages that have no finer place.
-fn model_place(model: &Model) -> String {
-    model
-        .elements
-        .first()
-        .map(|e| e.loc.file.clone())
-        .filter(|f| !f.is_empty())
-        .unwrap_or_else(|| model.name.clone())
-}
-
-/// The place of a compile error: the declaration of the first element it names.
-fn error_place(model: &Model, e: &powerbond::compile::CompileError) -> String {
-    for name in e.elements() {
-        let name = name.strip_prefix("bond ").unwrap_or(&name);
-        if let Some(el) = model.elements.iter().find(|x| x.name == name) {
-            if el.loc.line > 0 {
-                return el.loc.to_string();
-            }
-        }
-        if let Some(s) = model.signals.iter().find(|s| s.block == name) {
-            if s.loc.line > 0 {
-                return s.loc.to_string();
-            }
-        }
-    }
-    model_place(model)
+    .map_err(failure)
 }
 
 fn run(cli: Cli) -> Result<(), Failure> {
@@ -304,11 +348,11 @@ fn run(cli: Cli) -> Result<(), Failure> {
         }
         Command::Simulate(a) => simulate(a)?,
         Command::Run { path, run } => {
-            let list = runner::from_path(&path).map_err(bad_input)?;
+            let list = powerbond::experiment::from_path(&path).map_err(failure)?;
             run_batch(list, run)?
         }
-        Command::Shaker { run } => {
-            let list = runner::shaker().map_err(bad_input)?;
+        Command::Shaker { run, only } => {
+            let list = runner::shaker(&only).map_err(|m| bad_input(anyhow::anyhow!(m)))?;
             run_batch(list, run)?
         }
         Command::Components { name, markdown } => {
@@ -362,10 +406,10 @@ fn run_batch(
     }
     if !outcome.failures.is_empty() {
         let names: Vec<&str> = outcome.failures.iter().map(|(n, _)| n.as_str()).collect();
-        return Err(Failure {
-            code: 3,
-            err: anyhow::anyhow!("scenarios failed: {}", names.join(", ")),
-        });
+        return Err(failed(anyhow::anyhow!(
+            "scenarios failed: {}",
+            names.join(", ")
+        )));
     }
     let failed: Vec<String> = outcome
         .checks
@@ -375,7 +419,7 @@ fn run_batch(
         .collect();
     if !failed.is_empty() {
         return Err(Failure {
-            code: 4,
+            exit: Exit::Acceptance,
             err: anyhow::anyhow!("acceptance figures failed: {}", failed.join(", ")),
         });
     }
@@ -535,67 +579,30 @@ fn parse_set(s: &str) -> Result<(String, String), Failure> {
 
 /// Read a model file with parameter overrides, validated like the file itself.
 fn load_with(file: &Path, sets: &[String]) -> Result<Model, Failure> {
-    let mut spec = powerbond::model::read_model_file(file).map_err(bad_input)?;
+    let mut spec = powerbond::model::read_model_file(file).map_err(failure)?;
     for s in sets {
         let (name, value) = parse_set(s)?;
         spec.set(&name, &value);
     }
-    powerbond::model::build(&spec).map_err(bad_input)
-}
-
-/// Check the time and tolerance options before running.
-fn check_options(o: &SolverOptions, states: &[String]) -> Result<(), Failure> {
-    let bad = |m: String| Err(bad_input(anyhow::anyhow!(m)));
-    if !(o.t0.is_finite() && o.t_end.is_finite()) || o.t_end <= o.t0 {
-        return bad(format!(
-            "the end time {} s must be finite and after the start time {} s",
-            o.t_end, o.t0
-        ));
-    }
-    if !(o.dt_out.is_finite() && o.dt_out > 0.0) {
-        return bad(format!(
-            "the output interval {} s must be positive",
-            o.dt_out
-        ));
-    }
-    if !(o.rtol.is_finite() && o.rtol > 0.0) {
-        return bad(format!("rtol {} must be positive", o.rtol));
-    }
-    // a value given as atol is checked where it is read; a bad entry here is rtol times a
-    // nominal magnitude that underflowed
-    if let Some(i) = o.atol.iter().position(|a| !(a.is_finite() && *a > 0.0)) {
-        return bad(format!(
-            "the absolute tolerance of the state {} is {} (rtol times its nominal magnitude): it must be positive; give it a larger nominal in [simulation.nominal]",
-            states.get(i).map_or("?", String::as_str),
-            o.atol[i]
-        ));
-    }
-    if let Some(w) = o.wall_clock_limit {
-        if w.is_zero() {
-            return bad("the wall-clock limit must be positive".into());
-        }
-    }
-    Ok(())
+    powerbond::model::build(&spec).map_err(failure)
 }
 
 fn simulate(a: SimArgs) -> Result<(), Failure> {
     let model = load_with(&a.file, &a.set)?;
     let sys = compile_model(&model, a.energy)?;
-    let sim = &model.sim;
-    let method_name = a.solver.clone().unwrap_or_else(|| sim.solver.clone());
-    let method: Method = method_name
-        .parse()
-        .map_err(|e| bad_input(anyhow::anyhow!("--solver: {e}")))?;
-    let opts = SolverOptions {
-        method,
-        rtol: a.rtol.unwrap_or(sim.rtol),
-        atol: sys.absolute_tolerances(
-            a.atol.as_ref().unwrap_or(&sim.atol),
-            a.rtol.unwrap_or(sim.rtol),
+    let method = match &a.solver {
+        Some(s) => Some(
+            s.parse::<Method>()
+                .map_err(|e| bad_input(anyhow::anyhow!("--solver: {e}")))?,
         ),
-        t0: sim.t_start,
-        t_end: a.t_end.unwrap_or(sim.t_end),
-        dt_out: a.dt_out.unwrap_or(sim.dt_out),
+        None => None,
+    };
+    let overrides = SimOverrides {
+        method,
+        rtol: a.rtol,
+        atol: a.atol.clone(),
+        t_end: a.t_end,
+        dt_out: a.dt_out,
         wall_clock_limit: match a.wall_clock_limit {
             Some(w) if w.is_finite() && w > 0.0 => Some(std::time::Duration::from_secs_f64(w)),
             Some(w) => {
@@ -611,12 +618,10 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
                     "--max-steps 0: must be at least 1"
                 )))
             }
-            Some(n) => n,
-            None => SolverOptions::default().max_steps,
+            n => n,
         },
-        ..SolverOptions::default()
     };
-    check_options(&opts, sys.state_names())?;
+    let opts = powerbond::experiment::solver_options(&model, &sys, &overrides).map_err(failure)?;
     let result = progress::simulate(&sys, &opts, &model.name, a.quiet);
     // Write what was computed, even after a failure.
     match &a.out {
@@ -653,13 +658,10 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
                 .unwrap_or_default(),
             _ => String::new(),
         };
-        return Err(Failure {
-            code: 3,
-            err: anyhow::anyhow!(
-                "simulation of {} failed: {e}{state}; the output up to t = {kept} s was written",
-                a.file.display()
-            ),
-        });
+        return Err(failed(anyhow::anyhow!(
+            "simulation of {} failed: {e}{state}; the output up to t = {kept} s was written",
+            a.file.display()
+        )));
     }
     Ok(())
 }

@@ -4,24 +4,23 @@
 use crate::plot;
 use anyhow::Context;
 use powerbond::experiment::{
-    self, Check, EmbeddedSource, Experiment, ExperimentResult, FileSource, ModelSource,
+    self, Check, EmbeddedSource, Experiment, ExperimentResult, ModelSource,
 };
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The shaker scenarios and models, embedded so `powerbond shaker` runs from any folder.
 pub static SHAKER_FILES: &[(&str, &str)] = &[
     (
-        "simplified.toml",
-        include_str!("../../../examples/shaker/simplified.toml"),
+        "models/simplified.toml",
+        include_str!("../../../examples/shaker/models/simplified.toml"),
     ),
     (
-        "full_circuit.toml",
-        include_str!("../../../examples/shaker/full_circuit.toml"),
+        "models/full_circuit.toml",
+        include_str!("../../../examples/shaker/models/full_circuit.toml"),
     ),
     (
-        "valve_rig.toml",
-        include_str!("../../../examples/shaker/valve_rig.toml"),
+        "models/valve_rig.toml",
+        include_str!("../../../examples/shaker/models/valve_rig.toml"),
     ),
 ];
 
@@ -30,35 +29,35 @@ pub static SHAKER_FILES: &[(&str, &str)] = &[
 pub static SHAKER_EXPERIMENTS: &[(&str, &str)] = &[
     (
         "valve-bode.toml",
-        include_str!("../../../examples/shaker/valve-bode.toml"),
+        include_str!("../../../examples/shaker/experiments/valve-bode.toml"),
     ),
     (
         "valve-step.toml",
-        include_str!("../../../examples/shaker/valve-step.toml"),
+        include_str!("../../../examples/shaker/experiments/valve-step.toml"),
     ),
     (
         "step.toml",
-        include_str!("../../../examples/shaker/step.toml"),
+        include_str!("../../../examples/shaker/experiments/step.toml"),
     ),
     (
         "sine.toml",
-        include_str!("../../../examples/shaker/sine.toml"),
+        include_str!("../../../examples/shaker/experiments/sine.toml"),
     ),
     (
         "relief.toml",
-        include_str!("../../../examples/shaker/relief.toml"),
+        include_str!("../../../examples/shaker/experiments/relief.toml"),
     ),
     (
         "full-circuit.toml",
-        include_str!("../../../examples/shaker/full-circuit.toml"),
+        include_str!("../../../examples/shaker/experiments/full-circuit.toml"),
     ),
     (
         "position-loop-open.toml",
-        include_str!("../../../examples/shaker/position-loop-open.toml"),
+        include_str!("../../../examples/shaker/experiments/position-loop-open.toml"),
     ),
     (
         "position-loop-closed.toml",
-        include_str!("../../../examples/shaker/position-loop-closed.toml"),
+        include_str!("../../../examples/shaker/experiments/position-loop-closed.toml"),
     ),
 ];
 
@@ -174,15 +173,15 @@ pub fn run_all(
         }
         out.checks.extend(res.checks);
     }
-    let summary = summary_csv(&out.checks);
+    let summary = experiment::summary_csv(&out.checks);
     std::fs::write(opts.out.join("summary.csv"), summary)
         .with_context(|| format!("writing {}", opts.out.join("summary.csv").display()))?;
     let warnings = opts.out.join("warnings.csv");
-    std::fs::write(&warnings, warnings_csv(&out.warnings))
+    std::fs::write(&warnings, experiment::warnings_csv(&out.warnings))
         .with_context(|| format!("writing {}", warnings.display()))?;
     if !opts.quiet {
-        print!("{}", summary_table(&out.checks));
-        print!("{}", warnings_text(&out.warnings));
+        print!("{}", experiment::summary_table(&out.checks));
+        print!("{}", experiment::warnings_text(&out.warnings));
         println!("written to {}", opts.out.display());
     }
     Ok(out)
@@ -288,159 +287,39 @@ fn time_figure(res: &ExperimentResult, sim: &powerbond::sim::SimResult) -> plot:
     fig
 }
 
-fn fmt_value(v: f64) -> String {
-    if !v.is_finite() {
-        return "n/a".into();
-    }
-    let a = v.abs();
-    if a != 0.0 && !(1e-3..1e5).contains(&a) {
-        format!("{v:.4e}")
-    } else {
-        format!("{v:.5}")
-    }
-}
-
-/// The summary as CSV.
-pub fn summary_csv(checks: &[Check]) -> String {
-    let mut s = String::from("scenario,metric,value,bound,result,note\n");
-    for c in checks {
-        let _ = writeln!(
-            s,
-            "{},{},{},\"{}\",{},\"{}\"",
-            c.scenario,
-            c.metric,
-            c.value,
-            c.bound,
-            if c.pass { "PASS" } else { "FAIL" },
-            c.note.replace('"', "'")
-        );
-    }
-    s
-}
-
-/// The guard-rail warnings as CSV: one row per scenario and monitor that held.
-pub fn warnings_csv(w: &[(String, powerbond::monitor::Warning)]) -> String {
-    let mut s = String::from("scenario,warning,first_t,last_t,count,of,extreme,limit,message\n");
-    for (sc, w) in w {
-        let _ = writeln!(
-            s,
-            "{sc},{},{},{},{},{},{},{},\"{}\"",
-            w.name,
-            w.first_t,
-            w.last_t,
-            w.count,
-            w.of,
-            w.extreme,
-            w.limit,
-            w.message.replace('"', "'")
-        );
-    }
-    s
-}
-
-/// The guard-rail warnings as text lines (nothing when there are none).
-pub fn warnings_text(w: &[(String, powerbond::monitor::Warning)]) -> String {
-    let mut s = String::new();
-    if !w.is_empty() {
-        let _ = writeln!(s, "\n{} warning(s) (not failures):", w.len());
-        for (sc, w) in w {
-            let _ = writeln!(s, "warning: {sc}: {w}");
-        }
-    }
-    s
-}
-
-/// The summary as an aligned table.
-pub fn summary_table(checks: &[Check]) -> String {
-    let w0 = checks
-        .iter()
-        .map(|c| c.scenario.len())
-        .max()
-        .unwrap_or(8)
-        .max(8);
-    let w1 = checks
-        .iter()
-        .map(|c| c.metric.len())
-        .max()
-        .unwrap_or(6)
-        .max(6);
-    let w3 = checks
-        .iter()
-        .map(|c| c.bound.chars().count())
-        .max()
-        .unwrap_or(5)
-        .max(5);
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "\n{:w0$}  {:w1$}  {:>12}  {:w3$}  result",
-        "scenario", "metric", "value", "bound"
-    );
-    for c in checks {
-        let pad = w3 - c.bound.chars().count().min(w3);
-        let _ = writeln!(
-            s,
-            "{:w0$}  {:w1$}  {:>12}  {}{}  {}{}",
-            c.scenario,
-            c.metric,
-            fmt_value(c.value),
-            c.bound,
-            " ".repeat(pad),
-            if c.pass { "PASS" } else { "FAIL" },
-            if c.note.is_empty() {
-                String::new()
-            } else {
-                format!(" ({})", c.note)
-            }
-        );
-    }
-    let passed = checks.iter().filter(|c| c.pass).count();
-    let _ = writeln!(s, "{passed} passed, {} failed", checks.len() - passed);
-    s
-}
-
-/// Experiments from a file or every experiment file in a folder.
-pub fn from_path(path: &Path) -> anyhow::Result<Vec<(Experiment, Box<dyn ModelSource>)>> {
-    let files: Vec<PathBuf> = if path.is_dir() {
-        let mut v: Vec<PathBuf> = std::fs::read_dir(path)
-            .with_context(|| format!("reading {}", path.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-            .collect();
-        v.sort();
-        v
-    } else {
-        vec![path.to_path_buf()]
-    };
-    let mut list: Vec<(Experiment, Box<dyn ModelSource>)> = Vec::new();
-    for f in files {
-        let bytes = std::fs::read(&f).with_context(|| format!("reading {}", f.display()))?;
-        let name = f.display().to_string();
-        let text = powerbond::model::text_of(&name, &bytes)?;
-        // In a folder, model files sit beside the experiments: take only experiments.
-        if path.is_dir() && !text.contains("[experiment]") {
-            continue;
-        }
-        let ex = experiment::read_experiment_str(&name, text)?;
-        let dir = f.parent().map(Path::to_path_buf).unwrap_or_default();
-        list.push((ex, Box::new(FileSource { dir })));
-    }
-    if list.is_empty() {
-        anyhow::bail!("no experiment files in {}", path.display());
-    }
-    Ok(list)
-}
-
-/// The embedded shaker experiments.
-pub fn shaker() -> anyhow::Result<Vec<(Experiment, Box<dyn ModelSource>)>> {
+/// The names of the embedded shaker scenarios (the experiments' names), in run order.
+pub fn shaker_names() -> Vec<String> {
     SHAKER_EXPERIMENTS
         .iter()
-        .map(|(name, text)| {
-            let ex = experiment::read_experiment_str(&format!("(embedded) {name}"), text)?;
+        .map(|(file, text)| {
+            experiment::read_experiment_str(file, text)
+                .map(|e| e.name)
+                .unwrap_or_else(|_| file.trim_end_matches(".toml").to_string())
+        })
+        .collect()
+}
+
+/// The embedded shaker experiments, all or those named in `only` (each must be one).
+pub fn shaker(only: &[String]) -> Result<Vec<(Experiment, Box<dyn ModelSource>)>, String> {
+    let mut list = Vec::new();
+    for (name, text) in SHAKER_EXPERIMENTS {
+        let ex = experiment::read_experiment_str(&format!("(embedded) experiments/{name}"), text)
+            .map_err(|e| e.to_string())?;
+        if only.is_empty() || only.contains(&ex.name) {
             let src: Box<dyn ModelSource> = Box::new(EmbeddedSource {
                 files: SHAKER_FILES,
             });
-            Ok((ex, src))
-        })
-        .collect()
+            list.push((ex, src));
+        }
+    }
+    if let Some(bad) = only
+        .iter()
+        .find(|n| !list.iter().any(|(e, _)| &e.name == *n))
+    {
+        return Err(format!(
+            "--only {bad}: no such shaker scenario (scenarios: {})",
+            shaker_names().join(", ")
+        ));
+    }
+    Ok(list)
 }

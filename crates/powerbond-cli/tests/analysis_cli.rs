@@ -33,7 +33,7 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * b.abs().max(1e-300)
 }
 
-// DC motor parameters (examples/dc_motor.toml).
+// DC motor parameters (examples/verification/dc_motor.toml).
 const V: f64 = 12.0;
 const RA: f64 = 1.2;
 const L: f64 = 0.005;
@@ -138,7 +138,7 @@ fn bode_dc_motor_matches_the_transfer_function() {
     let csv = d.join("motor.csv");
     let o = run(&[
         "bode",
-        &example("dc_motor.toml"),
+        &example("verification/dc_motor.toml"),
         "--input",
         "Vin",
         "--output",
@@ -189,7 +189,7 @@ fn bode_valve_rig_peak_phase_and_plot() {
     let png = d.join("plots/bode.png");
     let o = run(&[
         "bode",
-        &example("shaker/valve_rig.toml"),
+        &example("shaker/models/valve_rig.toml"),
         "--input",
         "valve.i_n",
         "--output",
@@ -218,7 +218,7 @@ fn bode_valve_rig_peak_phase_and_plot() {
 fn linearize_dc_motor_prints_the_matrices() {
     let o = run(&[
         "linearize",
-        &example("dc_motor.toml"),
+        &example("verification/dc_motor.toml"),
         "--input",
         "Vin",
         "--output",
@@ -260,7 +260,7 @@ fn linearize_dc_motor_csv_files() {
     let prefix = d.join("motor");
     let o = run(&[
         "linearize",
-        &example("dc_motor.toml"),
+        &example("verification/dc_motor.toml"),
         "--input",
         "Vin",
         "--output",
@@ -297,7 +297,7 @@ fn linearize_dc_motor_csv_files() {
     // MATLAB and Python writers.
     let o = run(&[
         "linearize",
-        &example("dc_motor.toml"),
+        &example("verification/dc_motor.toml"),
         "--input",
         "Vin",
         "--out",
@@ -314,7 +314,7 @@ fn linearize_dc_motor_csv_files() {
 fn linearize_dc_motor_at_steady_state() {
     let o = run(&[
         "linearize",
-        &example("dc_motor.toml"),
+        &example("verification/dc_motor.toml"),
         "--input",
         "Vin",
         "--output",
@@ -340,7 +340,7 @@ fn linearize_dc_motor_at_steady_state() {
     let prefix = d.join("motor");
     let o = run(&[
         "linearize",
-        &example("dc_motor.toml"),
+        &example("verification/dc_motor.toml"),
         "--input",
         "Vin",
         "--output",
@@ -366,7 +366,7 @@ fn linearize_dc_motor_at_steady_state() {
     // --set changes the operating point: V = 6 V halves the speed.
     let o = run(&[
         "linearize",
-        &example("dc_motor.toml"),
+        &example("verification/dc_motor.toml"),
         "--input",
         "Vin",
         "--output",
@@ -394,7 +394,7 @@ fn linearize_at_a_simulated_time() {
     // After 0.5 s (60 time constants) the motor is at its steady speed.
     let o = run(&[
         "linearize",
-        &example("dc_motor.toml"),
+        &example("verification/dc_motor.toml"),
         "--input",
         "Vin",
         "--output",
@@ -497,7 +497,12 @@ fn metrics_of_a_first_order_step() {
 fn metrics_of_a_simulate_output() {
     let d = temp_dir("metrics-sim");
     let csv = d.join("motor.csv");
-    let o = run(&["simulate", &example("dc_motor.toml"), "--out", p(&csv)]);
+    let o = run(&[
+        "simulate",
+        &example("verification/dc_motor.toml"),
+        "--out",
+        p(&csv),
+    ]);
     assert_code(&o, 0, "simulate dc_motor");
     let o = run(&["metrics", p(&csv), "--signal", "omega"]);
     assert_code(&o, 0, "metrics of the motor speed");
@@ -531,7 +536,12 @@ fn metrics_of_a_simulate_output() {
 
 #[test]
 fn unknown_input_and_output_names() {
-    let o = run(&["linearize", &example("dc_motor.toml"), "--input", "Nope"]);
+    let o = run(&[
+        "linearize",
+        &example("verification/dc_motor.toml"),
+        "--input",
+        "Nope",
+    ]);
     assert_code(&o, 2, "unknown input");
     let e = stderr(&o);
     assert!(
@@ -541,7 +551,7 @@ fn unknown_input_and_output_names() {
 
     let o = run(&[
         "bode",
-        &example("dc_motor.toml"),
+        &example("verification/dc_motor.toml"),
         "--input",
         "Vin",
         "--output",
@@ -554,16 +564,21 @@ fn unknown_input_and_output_names() {
         "{e}"
     );
 
-    let o = run(&["bode", &example("dc_motor.toml"), "--output", "omega"]);
+    let o = run(&[
+        "bode",
+        &example("verification/dc_motor.toml"),
+        "--output",
+        "omega",
+    ]);
     assert_code(&o, 2, "bode without --input");
     assert!(stderr(&o).contains("--input"), "{}", stderr(&o));
-    let o = run(&["linearize", &example("dc_motor.toml")]);
+    let o = run(&["linearize", &example("verification/dc_motor.toml")]);
     assert_code(&o, 2, "linearize without --input");
     assert!(stderr(&o).contains("--input"), "{}", stderr(&o));
 
     let o = run(&[
         "linearize",
-        &example("dc_motor.toml"),
+        &example("verification/dc_motor.toml"),
         "--input",
         "Vin",
         "--at",
@@ -574,7 +589,7 @@ fn unknown_input_and_output_names() {
 
     let o = run(&[
         "bode",
-        &example("dc_motor.toml"),
+        &example("verification/dc_motor.toml"),
         "--input",
         "Vin",
         "--output",

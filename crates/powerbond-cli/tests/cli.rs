@@ -25,7 +25,7 @@ fn fixture(name: &str) -> PathBuf {
 }
 
 fn all_examples() -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("examples"))
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("examples/verification"))
         .expect("examples directory")
         .map(|e| e.expect("dir entry").path())
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
@@ -177,7 +177,7 @@ fn every_example_simulates() {
 fn simulate_to_stdout() {
     let o = run(&[
         "simulate",
-        p(&example("rc_discharge.toml")),
+        p(&example("verification/rc_discharge.toml")),
         "--t-end",
         "1",
         "--dt-out",
@@ -193,7 +193,7 @@ fn simulate_to_stdout() {
 /// Run rc_discharge (q(t) = q0 exp(-t/(RC))) with extra arguments; its CSV.
 fn rc(extra: &[&str]) -> Csv {
     let out = temp_path("rc.csv");
-    let ex = example("rc_discharge.toml");
+    let ex = example("verification/rc_discharge.toml");
     let mut args = vec!["simulate", p(&ex), "--out", p(&out)];
     args.extend_from_slice(extra);
     let o = run(&args);
@@ -298,7 +298,7 @@ fn simulate_energy_columns() {
 fn set_unknown_parameter_exits_2() {
     let o = run(&[
         "simulate",
-        p(&example("rc_discharge.toml")),
+        p(&example("verification/rc_discharge.toml")),
         "--set",
         "Rx=2",
     ]);
@@ -310,7 +310,7 @@ fn set_unknown_parameter_exits_2() {
 
 #[test]
 fn set_malformed_exits_2() {
-    let ex = example("rc_discharge.toml");
+    let ex = example("verification/rc_discharge.toml");
     for bad in ["R", "R=abc", "R=1 barr"] {
         let o = run(&["simulate", p(&ex), "--set", bad]);
         assert_code(&o, 2, &format!("--set {bad}"));
@@ -320,7 +320,7 @@ fn set_malformed_exits_2() {
 
 #[test]
 fn bad_solver_exits_2_listing_valid_names() {
-    let ex = example("rc_discharge.toml");
+    let ex = example("verification/rc_discharge.toml");
     let o = run(&["simulate", p(&ex), "--solver", "magic"]);
     assert_code(&o, 2, "--solver magic");
     let e = stderr(&o);
@@ -344,7 +344,7 @@ fn bad_solver_exits_2_listing_valid_names() {
 #[test]
 
 fn bad_time_options_exit_2() {
-    let ex = example("rc_discharge.toml");
+    let ex = example("verification/rc_discharge.toml");
     for bad in [
         "--dt-out=0",
         "--dt-out=-1",
@@ -362,7 +362,12 @@ fn bad_time_options_exit_2() {
 #[test]
 
 fn set_non_physical_value_exits_2() {
-    let o = run(&["simulate", p(&example("rc_discharge.toml")), "--set", "C=0"]);
+    let o = run(&[
+        "simulate",
+        p(&example("verification/rc_discharge.toml")),
+        "--set",
+        "C=0",
+    ]);
     assert_code(&o, 2, "--set C=0");
     assert!(stderr(&o).contains("C"), "{}", stderr(&o));
 }
@@ -372,7 +377,7 @@ fn set_non_physical_value_exits_2() {
 fn set_wrong_unit_exits_2() {
     let o = run(&[
         "simulate",
-        p(&example("rc_discharge.toml")),
+        p(&example("verification/rc_discharge.toml")),
         "--set",
         "R=1 bar",
     ]);
@@ -384,7 +389,7 @@ fn set_wrong_unit_exits_2() {
 
 #[test]
 fn causality_of_two_masses() {
-    let o = run(&["causality", p(&example("two_masses.toml"))]);
+    let o = run(&["causality", p(&example("verification/two_masses.toml"))]);
     assert_code(&o, 0, "causality two_masses");
     // Se sets the force on J; M1 takes it and sets the common velocity (integral
     // causality); M2 gets that velocity imposed (derivative causality: its effort m2 dv/dt
@@ -406,7 +411,7 @@ loops: M2 [derivative causality, eliminated; unknowns M2.e]
 
 #[test]
 fn equations_of_rc_discharge() {
-    let o = run(&["equations", p(&example("rc_discharge.toml"))]);
+    let o = run(&["equations", p(&example("verification/rc_discharge.toml"))]);
     assert_code(&o, 0, "equations rc_discharge");
     // dq/dt = -i = -e/R = -q/(C R); v = q/C; i = v/R.
     let expected = "\
@@ -421,7 +426,7 @@ i = C1.q / C / R
 
 #[test]
 fn check_summary_of_rc_discharge() {
-    let o = run(&["check", p(&example("rc_discharge.toml"))]);
+    let o = run(&["check", p(&example("verification/rc_discharge.toml"))]);
     assert_code(&o, 0, "check rc_discharge");
     let expected = "\
 model rc_discharge: OK

@@ -78,13 +78,13 @@ fn dc_motor_svg_is_xml_with_every_element_and_a_stroke_per_bond() {
     let out = dir.join("dc_motor.svg");
     let o = run(&[
         "diagram",
-        "examples/dc_motor.toml",
+        "examples/verification/dc_motor.toml",
         "--out",
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let svg = std::fs::read_to_string(&out).unwrap();
-    let (l, n) = labels("examples/dc_motor.toml");
+    let (l, n) = labels("examples/verification/dc_motor.toml");
     assert_eq!(n, 7);
     check_svg(&svg, &l, n);
     // A junction is labelled like the other elements (kind:name).
@@ -95,8 +95,8 @@ fn dc_motor_svg_is_xml_with_every_element_and_a_stroke_per_bond() {
 #[test]
 fn shaker_models_flat_and_by_component() {
     for file in [
-        "examples/shaker/simplified.toml",
-        "examples/shaker/full_circuit.toml",
+        "examples/shaker/models/simplified.toml",
+        "examples/shaker/models/full_circuit.toml",
     ] {
         let (l, n) = labels(file);
         let svg = stdout_of(&["diagram", file]);
@@ -105,7 +105,7 @@ fn shaker_models_flat_and_by_component() {
     // One node per component instance; only the 8 bonds written between instances.
     let svg = stdout_of(&[
         "diagram",
-        "examples/shaker/simplified.toml",
+        "examples/shaker/models/simplified.toml",
         "--level",
         "components",
     ]);
@@ -135,7 +135,12 @@ fn shaker_models_flat_and_by_component() {
 /// sets the effort (stroke at the junction); the GY passes the flow-in causality on.
 #[test]
 fn dot_strokes_follow_the_textbook_causality_of_the_dc_motor() {
-    let dot = stdout_of(&["diagram", "examples/dc_motor.toml", "--format", "dot"]);
+    let dot = stdout_of(&[
+        "diagram",
+        "examples/verification/dc_motor.toml",
+        "--format",
+        "dot",
+    ]);
     check_dot(&dot);
     let edge = |from: &str, to: &str| -> String {
         let id = |lab: &str| -> String {
@@ -230,21 +235,21 @@ fn dot_of_the_full_circuit_is_well_formed() {
     // The format follows the extension of --out.
     let o = run(&[
         "diagram",
-        "examples/shaker/full_circuit.toml",
+        "examples/shaker/models/full_circuit.toml",
         "--out",
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let dot = std::fs::read_to_string(&out).unwrap();
     check_dot(&dot);
-    let (l, n) = labels("examples/shaker/full_circuit.toml");
+    let (l, n) = labels("examples/shaker/models/full_circuit.toml");
     for lab in &l {
         assert!(dot.contains(&format!("label=\"{lab}\"")), "{lab}");
     }
     assert_eq!(dot.matches(" -> n").count(), n);
     let dot = stdout_of(&[
         "diagram",
-        "examples/shaker/full_circuit.toml",
+        "examples/shaker/models/full_circuit.toml",
         "--level",
         "components",
         "--format",
@@ -258,7 +263,7 @@ fn dot_of_the_full_circuit_is_well_formed() {
 fn derivative_causality_and_algebraic_loops_are_highlighted() {
     // dc_motor_compliance: the GY imposes the torque on the 0-junction of Cs1, so Cs1 is
     // in derivative causality (the model's own comment and docs/causality.md).
-    let svg = stdout_of(&["diagram", "examples/dc_motor_compliance.toml"]);
+    let svg = stdout_of(&["diagram", "examples/verification/dc_motor_compliance.toml"]);
     let doc = roxmltree::Document::parse(&svg).unwrap();
     let marked: Vec<String> = doc
         .descendants()
@@ -271,7 +276,7 @@ fn derivative_causality_and_algebraic_loops_are_highlighted() {
         .iter()
         .any(|t| t.starts_with("storage element in derivative causality")));
     // rr_loop: the two resistors form an algebraic loop.
-    let svg = stdout_of(&["diagram", "examples/rr_loop.toml"]);
+    let svg = stdout_of(&["diagram", "examples/verification/rr_loop.toml"]);
     let doc = roxmltree::Document::parse(&svg).unwrap();
     let marked: Vec<String> = doc
         .descendants()
@@ -284,7 +289,7 @@ fn derivative_causality_and_algebraic_loops_are_highlighted() {
         "{marked:?}"
     );
     // The plain DC motor has neither, and its legend does not list them.
-    let svg = stdout_of(&["diagram", "examples/dc_motor.toml"]);
+    let svg = stdout_of(&["diagram", "examples/verification/dc_motor.toml"]);
     assert!(!svg.contains("derivative causality (eliminated"));
     assert!(!svg.contains("class=\"node derivative"));
 }
@@ -293,7 +298,12 @@ fn derivative_causality_and_algebraic_loops_are_highlighted() {
 fn bad_input_exits_with_2() {
     let o = run(&["diagram", "examples/no_such_model.toml"]);
     assert_eq!(o.status.code(), Some(2));
-    let o = run(&["diagram", "examples/dc_motor.toml", "--format", "png"]);
+    let o = run(&[
+        "diagram",
+        "examples/verification/dc_motor.toml",
+        "--format",
+        "png",
+    ]);
     assert_eq!(o.status.code(), Some(2));
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("svg") && e.contains("dot"), "{e}");

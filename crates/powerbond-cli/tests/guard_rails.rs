@@ -68,7 +68,7 @@ fn first(rows: &[Vec<f64>], cond: impl Fn(&[f64]) -> bool) -> Option<(f64, usize
 #[test]
 fn relief_scenario_warns_of_cavitation_and_valve_saturation() {
     let out = temp_path("relief");
-    let ex = root().join("examples/shaker/relief.toml");
+    let ex = root().join("examples/shaker/experiments/relief.toml");
     let o = run(&[
         "run",
         ex.to_str().expect("utf-8"),
@@ -129,7 +129,7 @@ fn step_scenario_warns_only_of_the_spool_overshoot() {
     // travel limit for a few tens of ms: exactly one warning, valve.spool_limit, at the
     // instants where |x_v| > 1 in the CSV.
     let out = temp_path("step");
-    let ex = root().join("examples/shaker/step.toml");
+    let ex = root().join("examples/shaker/experiments/step.toml");
     let o = run(&[
         "run",
         ex.to_str().expect("utf-8"),
@@ -165,7 +165,7 @@ fn step_scenario_warns_only_of_the_spool_overshoot() {
 
 #[test]
 fn valve_command_beyond_its_rating_warns() {
-    let m = root().join("examples/shaker/valve_rig.toml");
+    let m = root().join("examples/shaker/models/valve_rig.toml");
     let f = temp_path("valve.csv");
     let o = run(&[
         "simulate",
@@ -193,7 +193,7 @@ fn valve_command_beyond_its_rating_warns() {
 fn cylinder_driven_into_its_end_stop_warns() {
     // Open loop, valve fully open for the whole run: the piston extends at full speed
     // from x = 0.15 m to the rod-end stop (stroke 0.29 m).
-    let m = root().join("examples/shaker/simplified.toml");
+    let m = root().join("examples/shaker/models/simplified.toml");
     let f = temp_path("stop.csv");
     let o = run(&[
         "simulate",
@@ -234,7 +234,7 @@ fn energy_balance_residual_beyond_tolerance_warns() {
     // The undamped mass-spring (b = 0, no force) with RK4 at h = 0.2 s against a period
     // of 0.63 s: RK4 damps it numerically, the stored energy falls while nothing is
     // dissipated, so the residual E_stored - E_stored(0) - E_in + E_diss grows.
-    let m = root().join("examples/mass_spring_damper.toml");
+    let m = root().join("examples/verification/mass_spring_damper.toml");
     let f = temp_path("energy.csv");
     let args = |solver: &'static str| {
         vec![
@@ -293,7 +293,7 @@ fn experiment_with_energy_checks_the_balance_in_the_run_summary() {
     // from the CSV's own columns); the default solver must not.
     let dir = temp_path("energy-exp");
     std::fs::create_dir_all(&dir).expect("temp dir");
-    let model = root().join("examples/mass_spring_damper.toml");
+    let model = root().join("examples/verification/mass_spring_damper.toml");
     let write = |solver: &str| {
         let text = format!(
             "[experiment]\nname = \"msd-energy\"\nmodel = {:?}\nkind = \"time\"\n\n\

@@ -58,7 +58,7 @@ fn grid_sweep_of_the_step_scenario_agrees_with_separate_runs() {
     let dir = temp_dir("step-grid");
     let o = run(&[
         "sweep",
-        &example("shaker/step.toml"),
+        &example("shaker/experiments/step.toml"),
         "--vary",
         "K_p=20:80:3",
         "--jobs",
@@ -89,7 +89,7 @@ fn grid_sweep_of_the_step_scenario_agrees_with_separate_runs() {
         let d = dir.join(format!("run-{kp}"));
         let r = run(&[
             "run",
-            &example("shaker/step.toml"),
+            &example("shaker/experiments/step.toml"),
             "--set",
             &format!("ctl.K_p={kp}"),
             "--no-plots",
@@ -402,7 +402,7 @@ fn bad_sweep_arguments_exit_2_with_a_message() {
     // The shaker's parameters by their last part, and a wrong unit.
     let o = run(&[
         "sweep",
-        &example("shaker/step.toml"),
+        &example("shaker/experiments/step.toml"),
         "--vary",
         "K_x=1,2",
         "--out",
@@ -423,7 +423,12 @@ fn bad_sweep_arguments_exit_2_with_a_message() {
 fn simulate_draws_no_progress_bar_off_a_terminal() {
     let dir = temp_dir("sim");
     let csv = dir.join("rc.csv");
-    let o = run(&["simulate", &example("rc_discharge.toml"), "--out", p(&csv)]);
+    let o = run(&[
+        "simulate",
+        &example("verification/rc_discharge.toml"),
+        "--out",
+        p(&csv),
+    ]);
     assert_code(&o, 0, "simulate");
     assert_eq!(stderr(&o), "", "no bar when standard error is a pipe");
     let text = std::fs::read_to_string(&csv).unwrap();

@@ -200,10 +200,10 @@ fn compile_text_sim(
 
 /// A time experiment of examples/shaker: its compiled system and solver options.
 fn load_experiment(file: &str) -> Result<(System, SolverOptions), String> {
-    let path = shaker_dir().join(file);
+    let path = shaker_dir().join("experiments").join(file);
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let ex = read_experiment_str(&path.display().to_string(), &text).map_err(|e| e.to_string())?;
-    let mpath = shaker_dir().join(&ex.model);
+    let mpath = shaker_dir().join("experiments").join(&ex.model);
     let mtext = std::fs::read_to_string(&mpath).map_err(|e| format!("{}: {e}", mpath.display()))?;
     let mut spec =
         read_model_str(&mpath.display().to_string(), &mtext).map_err(|e| e.to_string())?;
@@ -235,7 +235,7 @@ fn load_experiment(file: &str) -> Result<(System, SolverOptions), String> {
 
 /// The hose-line model with hose A in `n` segments.
 fn hose_line_text(n: usize) -> Result<String, String> {
-    let path = shaker_dir().join("hose_line.toml");
+    let path = shaker_dir().join("models/hose_line.toml");
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let key = "segments = \"1\"";
     if !text.contains(key) {
@@ -663,7 +663,7 @@ fn cpu_name() -> String {
 
 /// Section 6: the hose line with hose A in N = 1, 10, 100, 1000 segments.
 fn scaling_section(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
-    println!("== scaling: hose A in N segments (examples/shaker/hose_line.toml, step)");
+    println!("== scaling: hose A in N segments (examples/shaker/models/hose_line.toml, step)");
     // The same window for every N: the first 20 ms of the step, the valve saturated (the
     // hardest part of the run). Tolerances: the model file's (rtol 1e-6, atol = "nominal":
     // rtol times each state's nominal magnitude, so every N is asked the same accuracy
@@ -774,7 +774,7 @@ fn scaling_section(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
 fn compile_section(cfg: &Cfg, table: &mut Table) -> Result<(), String> {
     println!("== model compilation (read file, validate, causality, equations, Jacobian)");
     {
-        let path = shaker_dir().join("full_circuit.toml");
+        let path = shaker_dir().join("models/full_circuit.toml");
         let (t, sys) = timed(if cfg.quick { 1 } else { 5 }, || {
             let text = std::fs::read_to_string(&path).map_err(|e| e.to_string())?;
             compile_text("full_circuit.toml", &text, &[])

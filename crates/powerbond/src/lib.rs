@@ -6,7 +6,8 @@
 //! exact Jacobian) → [`solve`] (trajectories) → [`sim`] (outputs, CSV); [`analysis`]
 //! linearises compiled systems and measures responses, [`components`] is the library of
 //! hydraulic and signal components, [`experiment`] runs scenario files with acceptance
-//! checks.
+//! checks, [`sweep`] runs one over a grid or a Monte Carlo sample of parameters;
+//! [`error::Error`] is the one error type at the surface.
 //!
 //! # A model in code
 //!
@@ -64,13 +65,40 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! The same model as a file is `examples/rc_discharge.toml`;
+//! The same model as a file is `examples/verification/rc_discharge.toml`;
 //! [`model::load`] and [`model::load_str`] read files and texts.
+//!
+//! # The short way: load, set a parameter, simulate, read a column
+//!
+//! The crate root re-exports what a user needs ([`load`], [`ModelSpec`], [`compile`],
+//! [`solver_options`], [`simulate`], [`SimResult`], [`Error`], ...). The RC circuit of
+//! `examples/verification/rc_discharge.toml` (R = 1 Ω, C = 1 F) with R set to 2 Ω: the
+//! time constant becomes R C = 2 s, so the voltage after 2 s is `v(0) / e`. Every stage's
+//! error converts into [`Error`] with `?` (compile errors through
+//! [`error::compile_placed`], which gives them the place of the element they name):
+//!
+//! ```
+//! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/verification/rc_discharge.toml");
+//! let mut spec = powerbond::model::read_model_file(std::path::Path::new(path))?;
+//! spec.set("R", "2 Ohm");
+//! let model = powerbond::model::build(&spec)?;
+//! let sys = powerbond::error::compile_placed(&model, &powerbond::CompileOptions::default())?;
+//! let overrides = powerbond::SimOverrides { t_end: Some(2.0), ..Default::default() };
+//! let opts = powerbond::solver_options(&model, &sys, &overrides)?;
+//! let result: powerbond::SimResult = powerbond::simulate(&sys, &opts);
+//! assert!(result.error.is_none());
+//! let v = result.column("v").expect("the model has an output v");
+//! let (v0, v2) = (v[0], *v.last().unwrap());
+//! assert!((v2 / v0 - (-1f64).exp()).abs() < 1e-4, "v(2 s) / v(0) = {}", v2 / v0);
+//! # Ok::<(), powerbond::Error>(())
+//! ```
 
 pub mod analysis;
 pub mod causality;
 pub mod compile;
 pub mod components;
+pub mod diagram;
+pub mod error;
 pub mod experiment;
 pub mod expr;
 pub mod graph;
@@ -78,4 +106,16 @@ pub mod model;
 pub mod monitor;
 pub mod sim;
 pub mod solve;
+pub mod sweep;
 pub mod units;
+
+// The facade: the types a user needs, flat at the crate root.
+pub use analysis::{FrequencyResponse, LinearModel, OperatingPoint};
+pub use compile::{compile, CompileOptions, System};
+pub use error::{Class, Error};
+pub use experiment::{solver_options, Experiment, ExperimentResult, SimOverrides};
+pub use graph::Model;
+pub use model::{load, load_str, ModelError, ModelSpec};
+pub use sim::{simulate, SimResult};
+pub use solve::{Method, SolverOptions};
+pub use sweep::{Sweep, SweepSpec};

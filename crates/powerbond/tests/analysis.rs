@@ -15,7 +15,7 @@ use std::path::PathBuf;
 
 fn example(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples")
+        .join("../../examples/verification")
         .join(name)
 }
 
@@ -330,7 +330,7 @@ fn steady_state_not_found_reports_iterations_and_state() {
     ));
 }
 
-/// examples/tank_orifice.toml with an inflow source Sf(Qin) on a 0-junction.
+/// examples/verification/tank_orifice.toml with an inflow source Sf(Qin) on a 0-junction.
 fn tank_with_inflow(inputs: &[&str]) -> System {
     let text = std::fs::read_to_string(example("tank_orifice.toml")).unwrap();
     let text = text

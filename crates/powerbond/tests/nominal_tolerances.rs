@@ -247,7 +247,7 @@ fn nominal_tolerances_keep_a_tiny_volume_accurate() {
 fn hose_segment_tolerances_scale_with_the_segment() {
     let base = std::fs::read_to_string(
         std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../examples/shaker/hose_line.toml"),
+            .join("../../examples/shaker/models/hose_line.toml"),
     )
     .unwrap();
     let tol = |n: usize, state: &str| {

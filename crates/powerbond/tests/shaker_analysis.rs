@@ -64,7 +64,7 @@ fn example(name: &str) -> PathBuf {
 /// The simplified shaker with the reference and the piston at `x` (m), compiled with the
 /// given linearisation inputs.
 fn shaker_at(x: f64, inputs: &[&str]) -> System {
-    let model = powerbond::model::load(&example("shaker/simplified.toml"))
+    let model = powerbond::model::load(&example("shaker/models/simplified.toml"))
         .unwrap_or_else(|e| panic!("{e}"));
     let mut sys = compile(
         &model,

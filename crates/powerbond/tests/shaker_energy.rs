@@ -17,8 +17,8 @@ use powerbond::solve::{Method, SolverOptions};
 use std::path::PathBuf;
 
 fn shaker() -> System {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/shaker/simplified.toml");
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/shaker/models/simplified.toml");
     let model = powerbond::model::load(&path).unwrap_or_else(|e| panic!("{e}"));
     compile(
         &model,

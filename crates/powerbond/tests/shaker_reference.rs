@@ -1,6 +1,6 @@
 //! An independent reference for the simplified shaker (spec `shaker.md`, sections 2-6).
 //!
-//! The simplified model of `examples/shaker/simplified.toml` is built from library
+//! The simplified model of `examples/shaker/models/simplified.toml` is built from library
 //! components and solved by powerbond's BDF solver. Here the same physics is written
 //! again as a plain, hand-coded ODE straight from the spec and integrated by two
 //! integrators written in this file (an adaptive Dormand-Prince 5(4) with tight
@@ -266,9 +266,9 @@ impl Model {
     }
 }
 
-/// Run a scenario file of examples/shaker through the library.
+/// Run a scenario file of examples/shaker/experiments through the library.
 fn run_model(file: &str) -> Model {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/shaker");
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/shaker/experiments");
     let path = dir.join(file);
     let text = std::fs::read_to_string(&path).unwrap();
     let ex = read_experiment_str(&path.display().to_string(), &text).unwrap_or_else(|e| {

@@ -4,7 +4,7 @@ use powerbond::experiment::{read_experiment_str, run, FileSource};
 use std::path::PathBuf;
 
 fn shaker_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/shaker")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/shaker/experiments")
 }
 
 fn check(name: &str) -> powerbond::experiment::ExperimentResult {

@@ -19,7 +19,7 @@ fn compiled(model: powerbond::graph::Model, energy: bool) -> System {
 
 fn example(name: &str) -> System {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples")
+        .join("../../examples/verification")
         .join(name);
     compiled(
         powerbond::model::load(&p).unwrap_or_else(|e| panic!("{e}")),
@@ -57,7 +57,8 @@ fn auto_is_the_default_method() {
     assert_eq!(SolverOptions::default().method, Method::Auto);
     // a model file without a `solver` line gets auto
     let model = powerbond::model::load(
-        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/rc_discharge.toml"),
+        &PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../examples/verification/rc_discharge.toml"),
     )
     .unwrap();
     assert_eq!(model.sim.solver, "auto");

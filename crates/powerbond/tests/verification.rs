@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 fn example(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples")
+        .join("../../examples/verification")
         .join(name)
 }
 

@@ -5,6 +5,10 @@
 //!   symbolic Jacobian and partial derivatives of the compiled [`System`](crate::compile::System);
 //!   operating points from the initial state, a simulation ([`state_at`]) or Newton on the
 //!   right-hand side ([`steady_state`]); writers for CSV, MATLAB and Python.
+//! * [`operating`]: where to linearise ([`OperatingPoint`], found by
+//!   [`find_operating_point`]) and the frequency analysis about it ([`frequency_response`]:
+//!   linearise, add rates, break the loop, Bode), shared by `powerbond linearize`/`bode` and
+//!   the experiments.
 //! * [`freq`]: `H(jw) = C (jwI - A)^-1 B + D` on a logarithmic grid ([`bode`]), with refined
 //!   peak, bandwidth, phase crossing, gain and phase margins, poles and SISO zeros.
 //! * [`metrics`]: rise time, settling time, overshoot, steady-state and tracking error of a
@@ -56,16 +60,19 @@
 pub mod freq;
 pub mod linearize;
 pub mod metrics;
+pub mod operating;
 
 pub use freq::{
     bode, dc_gain, modes, poles, response_at, zeros, Complex64, FrequencyResponse, Margins, Mode,
     Peak,
 };
-pub use linearize::{
-    linearize, state_at, steady_state, steady_state_with, LinearModel, Matrix, SteadyState,
-    SteadyStateOptions,
-};
+pub use linearize::{linearize, LinearModel, Matrix};
 pub use metrics::{step_metrics, tracking_error, StepMetrics, StepOptions, TrackingError};
+pub use operating::{
+    find_operating_point, frequency_response, parse_operating_point, state_at, steady_state,
+    steady_state_with, FoundOperatingPoint, FrequencyAnalysis, FrequencyRequest, OperatingPoint,
+    OperatingPointRequest, Response, SteadyState, SteadyStateOptions,
+};
 
 /// What can go wrong in an analysis. Each message names the quantity that failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -163,6 +170,45 @@ pub enum AnalysisError {
         /// Final value.
         final_value: f64,
     },
+}
+
+/// A number for reports: seven significant digits, trailing zeros dropped; scientific
+/// notation outside [1e-3, 1e7) (`238.8535`, `1e-5`, `-2.5e7`).
+pub fn fmt_num(v: f64) -> String {
+    fmt_sig(v, 7)
+}
+
+/// `v` with `sig` significant digits in the style of [`fmt_num`].
+pub fn fmt_sig(v: f64, sig: i32) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if (1e-3..1e7).contains(&a) {
+        let decimals = (sig - 1 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.decimals$}");
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        };
+        if s == "-0" {
+            "0".into()
+        } else {
+            s
+        }
+    } else {
+        let s = format!("{:.*e}", (sig - 1).max(0) as usize, v);
+        match s.split_once('e') {
+            Some((m, e)) if m.contains('.') => {
+                format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+            }
+            _ => s,
+        }
+    }
 }
 
 fn at_index(i: Option<usize>) -> String {

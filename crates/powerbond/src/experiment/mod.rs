@@ -43,12 +43,30 @@
 //! max = 1.0
 //! ```
 
-use crate::analysis::{self, FrequencyResponse, StepOptions};
-use crate::compile::{compile, CompileOptions};
+use crate::analysis::FrequencyResponse;
 use crate::graph::Loc;
 use crate::model::{ErrorKind, ModelError, SourceMap};
-use crate::sim::{simulate, SimResult};
-use crate::solve::{Method, SolverOptions};
+use crate::sim::SimResult;
+use crate::solve::Method;
+
+mod checks;
+mod files;
+mod options;
+mod report;
+mod run;
+pub use files::{from_path, Scenario};
+pub use options::{check_options, solver_options, OptionsError, SimOverrides, MAX_OUTPUT_POINTS};
+pub use report::{summary_csv, summary_table, warnings_csv, warnings_text};
+pub use run::{model_param_names, run, run_with_progress, EmbeddedSource, FileSource, ModelSource};
+
+/// The place of a whole file (no line known).
+fn file_loc(file: &str) -> Loc {
+    Loc {
+        file: file.to_string(),
+        line: 0,
+        col: 0,
+    }
+}
 use toml::de::{DeTable, DeValue};
 
 /// The metrics an acceptance bound can name.
@@ -87,29 +105,8 @@ pub enum Kind {
     },
 }
 
-/// Which transfer function a frequency experiment shows.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Response {
-    /// `input -> output` of the linearised model.
-    #[default]
-    Direct,
-    /// The loop transfer function `L` of the feedback loop broken at the signal `input`
-    /// (`output` must be that signal's value), see
-    /// [`LinearModel::loop_transfer`](crate::analysis::LinearModel::loop_transfer).
-    Loop,
-}
-
-/// The operating point of a frequency experiment.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub enum OperatingPoint {
-    /// The model's initial state at its start time.
-    #[default]
-    Initial,
-    /// The steady state found by Newton from the initial state at the start time.
-    Steady,
-    /// The state at this time (s) of a simulation from the initial state.
-    Time(f64),
-}
+// The operating point and the response kind live in `analysis`; their old paths stay.
+pub use crate::analysis::{parse_operating_point, OperatingPoint, Response};
 
 /// How to draw the result.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -602,6 +599,19 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
                     ex.acceptance.push(read_acceptance(&map, item)?);
                 }
             }
+            "model" | "parameters" | "elements" | "components" | "bonds" | "signals"
+                if !saw =>
+            {
+                return Err(err(
+                    &map,
+                    off,
+                    ErrorKind::UnknownKey,
+                    format!(
+                        "this is a model file (it has [{}]), not an experiment file: `powerbond run` and `sweep` take experiment files (an [experiment] section naming a model), `powerbond simulate` takes model files",
+                        k.get_ref()
+                    ),
+                ))
+            }
             other => {
                 return Err(unknown(
                     &map,
@@ -669,28 +679,6 @@ struct FreqExtra {
     at: OperatingPoint,
     hold: Vec<String>,
     settle: Option<f64>,
-}
-
-/// `initial`, `steady` or `t=T` (T in s).
-pub fn parse_operating_point(s: &str) -> Result<OperatingPoint, String> {
-    let v = s.trim();
-    match v {
-        "initial" => return Ok(OperatingPoint::Initial),
-        "steady" => return Ok(OperatingPoint::Steady),
-        _ => {}
-    }
-    if let Some(rest) = v.strip_prefix("t=") {
-        let num = rest.trim();
-        let num = num.strip_suffix('s').map(str::trim_end).unwrap_or(num);
-        if let Ok(t) = num.parse::<f64>() {
-            if t.is_finite() {
-                return Ok(OperatingPoint::Time(t));
-            }
-        }
-    }
-    Err(format!(
-        "operating point '{s}': expected initial, steady or t=T (T in s, e.g. t=0.5)"
-    ))
 }
 
 fn read_acceptance(map: &SourceMap, v: &SV<'_>) -> Result<Acceptance, ModelError> {
@@ -781,484 +769,6 @@ fn read_acceptance(map: &SourceMap, v: &SV<'_>) -> Result<Acceptance, ModelError
         ));
     }
     Ok(a)
-}
-
-impl Acceptance {
-    /// The bound as text.
-    pub fn bound_text(&self) -> String {
-        let mut parts = Vec::new();
-        if let Some(t) = self.target {
-            match (self.tol, self.tol_percent) {
-                (Some(d), _) => parts.push(format!("{t} ± {d}")),
-                (None, Some(p)) => parts.push(format!("{t} ± {p} %")),
-                _ => parts.push(format!("{t}")),
-            }
-        }
-        if let Some(m) = self.min {
-            parts.push(format!(">= {m}"));
-        }
-        if let Some(m) = self.max {
-            parts.push(format!("<= {m}"));
-        }
-        parts.join(", ")
-    }
-
-    /// Whether `v` satisfies the bound.
-    pub fn holds(&self, v: f64) -> bool {
-        if !v.is_finite() {
-            return false;
-        }
-        if let Some(m) = self.min {
-            if v < m {
-                return false;
-            }
-        }
-        if let Some(m) = self.max {
-            if v > m {
-                return false;
-            }
-        }
-        if let Some(t) = self.target {
-            let tol = self
-                .tol
-                .or(self.tol_percent.map(|p| p / 100.0 * t.abs()))
-                .unwrap_or(0.0);
-            if (v - t).abs() > tol {
-                return false;
-            }
-        }
-        true
-    }
-}
-
-/// Where model files come from: the file system (relative to the experiment) or an
-/// embedded set (the shaker scenarios in the binary).
-pub trait ModelSource {
-    /// The text of the model `path` (as written in the experiment) and its display name.
-    fn model_text(&self, path: &str) -> Result<(String, String), ModelError>;
-}
-
-/// Models next to the experiment file.
-pub struct FileSource {
-    /// The experiment's folder.
-    pub dir: std::path::PathBuf,
-}
-
-impl ModelSource for FileSource {
-    fn model_text(&self, path: &str) -> Result<(String, String), ModelError> {
-        let p = self.dir.join(path);
-        let name = p.display().to_string();
-        let bytes = std::fs::read(&p).map_err(|e| {
-            ModelError::new(
-                ErrorKind::UnknownName,
-                Loc {
-                    file: name.clone(),
-                    line: 0,
-                    col: 0,
-                },
-                format!("cannot read the model file: {e}"),
-            )
-        })?;
-        let text = crate::model::text_of(&name, &bytes)?.to_string();
-        Ok((text, name))
-    }
-}
-
-/// Models embedded as (name, text) pairs.
-pub struct EmbeddedSource {
-    /// The files.
-    pub files: &'static [(&'static str, &'static str)],
-}
-
-impl ModelSource for EmbeddedSource {
-    fn model_text(&self, path: &str) -> Result<(String, String), ModelError> {
-        self.files
-            .iter()
-            .find(|(n, _)| *n == path)
-            .map(|(n, t)| (t.to_string(), format!("(embedded) {n}")))
-            .ok_or_else(|| {
-                ModelError::new(
-                    ErrorKind::UnknownName,
-                    Loc::default(),
-                    format!("no embedded model '{path}'"),
-                )
-            })
-    }
-}
-
-/// The parameter names of an experiment's model (after component expansion).
-pub fn model_param_names(
-    ex: &Experiment,
-    source: &dyn ModelSource,
-) -> Result<Vec<String>, ModelError> {
-    let (text, name) = source.model_text(&ex.model)?;
-    let mut spec = crate::model::read_model_str(&name, &text)?;
-    for (k, v) in &ex.set {
-        spec.set(k, v);
-    }
-    let model = crate::model::build(&spec)?;
-    Ok(model.params.iter().map(|p| p.name.clone()).collect())
-}
-
-/// Run an experiment; `extra_set` are overrides from the command line, applied after the
-/// experiment's own.
-pub fn run(
-    ex: &Experiment,
-    source: &dyn ModelSource,
-    extra_set: &[(String, String)],
-) -> Result<ExperimentResult, ModelError> {
-    run_with_progress(ex, source, extra_set, None)
-}
-
-/// [`run`], reporting the simulated time of a time experiment to `progress` (see
-/// [`crate::sim::simulate_with_progress`]).
-pub fn run_with_progress(
-    ex: &Experiment,
-    source: &dyn ModelSource,
-    extra_set: &[(String, String)],
-    progress: Option<&dyn Fn(crate::sim::Progress)>,
-) -> Result<ExperimentResult, ModelError> {
-    let start = std::time::Instant::now();
-    let (text, name) = source.model_text(&ex.model)?;
-    let mut spec = crate::model::read_model_str(&name, &text)?;
-    for (k, v) in ex.set.iter().chain(extra_set) {
-        spec.set(k, v);
-    }
-    let model = crate::model::build(&spec)?;
-    let inputs = match &ex.kind {
-        Kind::Frequency { input, rates, .. } => {
-            let mut v = vec![input.clone()];
-            v.extend(rates.iter().cloned());
-            v
-        }
-        Kind::Time => Vec::new(),
-    };
-    let sys = compile(
-        &model,
-        &CompileOptions {
-            energy: ex.energy && matches!(ex.kind, Kind::Time),
-            inputs,
-            ..Default::default()
-        },
-    )
-    .map_err(|e| {
-        ModelError::new(
-            ErrorKind::Expression,
-            Loc {
-                file: name.clone(),
-                line: 0,
-                col: 0,
-            },
-            e.to_string(),
-        )
-    })?;
-    let method: Method = ex
-        .solver
-        .clone()
-        .unwrap_or_else(|| model.sim.solver.clone())
-        .parse()
-        .map_err(|e: crate::solve::SolveError| {
-            ModelError::new(
-                ErrorKind::UnknownName,
-                Loc {
-                    file: ex.file.clone(),
-                    line: 0,
-                    col: 0,
-                },
-                e.to_string(),
-            )
-        })?;
-    let opts = SolverOptions {
-        method,
-        rtol: ex.rtol.unwrap_or(model.sim.rtol),
-        atol: sys.absolute_tolerances(
-            ex.atol.as_ref().unwrap_or(&model.sim.atol),
-            ex.rtol.unwrap_or(model.sim.rtol),
-        ),
-        t0: model.sim.t_start,
-        t_end: ex.t_end.unwrap_or(model.sim.t_end),
-        dt_out: ex.dt_out.unwrap_or(model.sim.dt_out),
-        ..SolverOptions::default()
-    };
-    let mut result = ExperimentResult {
-        experiment: ex.clone(),
-        sim: None,
-        freq: None,
-        checks: Vec::new(),
-        error: None,
-        seconds: 0.0,
-    };
-    match &ex.kind {
-        Kind::Time => {
-            let mut sim = match progress {
-                Some(hook) => crate::sim::simulate_with_progress(&sys, sys.x0(), &opts, hook),
-                None => simulate(&sys, &opts),
-            };
-            if let Some(e) = &sim.error {
-                result.error = Some(e.to_string());
-            }
-            if !ex.columns.is_empty() {
-                let mut idx = Vec::new();
-                for c in &ex.columns {
-                    let k = sim.names.iter().position(|n| n == c).ok_or_else(|| {
-                        ModelError::new(
-                            ErrorKind::UnknownName,
-                            Loc {
-                                file: ex.file.clone(),
-                                line: 0,
-                                col: 0,
-                            },
-                            format!(
-                                "column '{c}' is not an output of the model (outputs: {})",
-                                sim.names.join(", ")
-                            ),
-                        )
-                    })?;
-                    idx.push(k);
-                }
-                let full = sim.clone();
-                sim.names = ex.columns.clone();
-                sim.rows = full
-                    .rows
-                    .iter()
-                    .map(|r| idx.iter().map(|&k| r[k]).collect())
-                    .collect();
-                // keep every column available to the metrics
-                result.checks = check_time(ex, &full, result.error.is_none());
-            } else {
-                result.checks = check_time(ex, &sim, result.error.is_none());
-            }
-            result.sim = Some(sim);
-        }
-        Kind::Frequency {
-            input,
-            output,
-            f_min,
-            f_max,
-            points,
-            rates,
-            response,
-            at,
-            hold,
-            settle,
-        } => {
-            let out = operating_point(&sys, at, hold, *settle, &opts)
-                .and_then(|(t, x)| analysis::linearize(&sys, t, &x, &[output.as_str()]))
-                .and_then(|lm| {
-                    let r: Vec<&str> = rates.iter().map(String::as_str).collect();
-                    if r.is_empty() {
-                        Ok(lm)
-                    } else {
-                        lm.with_rates(input, &r)
-                    }
-                })
-                .and_then(|lm| match response {
-                    Response::Direct => analysis::bode(&lm, input, output, *f_min, *f_max, *points),
-                    Response::Loop => lm
-                        .loop_transfer(input, output)
-                        .and_then(|l| analysis::bode(&l, input, "L", *f_min, *f_max, *points)),
-                });
-            match out {
-                Ok(fr) => {
-                    result.checks = check_freq(ex, &fr);
-                    result.freq = Some(fr);
-                }
-                Err(e) => result.error = Some(e.to_string()),
-            }
-        }
-    }
-    result.seconds = start.elapsed().as_secs_f64();
-    Ok(result)
-}
-
-/// The operating point (time, state) of a frequency experiment.
-fn operating_point(
-    sys: &crate::compile::System,
-    at: &OperatingPoint,
-    hold: &[String],
-    settle: Option<f64>,
-    opts: &SolverOptions,
-) -> Result<(f64, Vec<f64>), analysis::AnalysisError> {
-    match at {
-        OperatingPoint::Initial => Ok((opts.t0, sys.x0().to_vec())),
-        OperatingPoint::Steady => {
-            let o = analysis::SteadyStateOptions {
-                hold: hold.to_vec(),
-                ..Default::default()
-            };
-            // Held states keep their initial value, also after settling.
-            let guess = match settle {
-                Some(t) => {
-                    let mut x = analysis::state_at(sys, opts.t0 + t, opts)?;
-                    for h in hold {
-                        if let Some(i) = sys.state_names().iter().position(|s| s == h) {
-                            x[i] = sys.x0()[i];
-                        }
-                    }
-                    x
-                }
-                None => sys.x0().to_vec(),
-            };
-            analysis::steady_state_with(sys, &guess, opts.t0, &o).map(|s| (opts.t0, s.x))
-        }
-        OperatingPoint::Time(t) => analysis::state_at(sys, *t, opts).map(|x| (*t, x)),
-    }
-}
-
-fn check_time(ex: &Experiment, sim: &SimResult, completed: bool) -> Vec<Check> {
-    ex.acceptance
-        .iter()
-        .map(|a| {
-            let sig = a.signal.clone().unwrap_or_default();
-            let label = if sig.is_empty() {
-                a.metric.clone()
-            } else {
-                format!("{}({sig})", a.metric)
-            };
-            make_check(ex, a, label, time_metric(a, sim, completed))
-        })
-        .collect()
-}
-
-/// A checked bound from a measured value, or from why it could not be measured.
-fn make_check(ex: &Experiment, a: &Acceptance, metric: String, v: Result<f64, String>) -> Check {
-    let (value, note) = match v {
-        Ok(v) => (v, String::new()),
-        Err(e) => (f64::NAN, e),
-    };
-    Check {
-        scenario: ex.name.clone(),
-        metric,
-        value,
-        bound: a.bound_text(),
-        pass: a.holds(value),
-        note,
-    }
-}
-
-fn window(t: &[f64], y: &[f64], a: &Acceptance) -> Vec<f64> {
-    t.iter()
-        .zip(y)
-        .filter(|(tt, _)| a.t_from.is_none_or(|f| **tt >= f) && a.t_to.is_none_or(|g| **tt <= g))
-        .map(|(_, v)| *v)
-        .collect()
-}
-
-fn time_metric(a: &Acceptance, sim: &SimResult, completed: bool) -> Result<f64, String> {
-    if a.metric == "completed" {
-        return Ok(if completed { 1.0 } else { 0.0 });
-    }
-    let name = a
-        .signal
-        .as_deref()
-        .ok_or_else(|| format!("metric {} needs a signal", a.metric))?;
-    let y = sim
-        .column(name)
-        .ok_or_else(|| format!("no output '{name}' (outputs: {})", sim.names.join(", ")))?;
-    let t = &sim.t;
-    let r = match &a.reference {
-        Some(rn) => Some(
-            sim.column(rn)
-                .ok_or_else(|| format!("no output '{rn}' for the reference"))?,
-        ),
-        None => None,
-    };
-    let step = || {
-        analysis::step_metrics(
-            t,
-            &y,
-            r.as_deref(),
-            &StepOptions {
-                t_step: a.t_from,
-                final_value: r.as_ref().and_then(|r| r.last().copied()),
-                ..StepOptions::default()
-            },
-        )
-        .map_err(|e| e.to_string())
-    };
-    let track = || {
-        let r = r.as_ref().ok_or("a tracking error needs a reference")?;
-        analysis::tracking_error(
-            t,
-            &y,
-            r,
-            a.t_from.unwrap_or(t[0]),
-            a.t_to.unwrap_or(*t.last().unwrap_or(&0.0)),
-        )
-        .map_err(|e| e.to_string())
-    };
-    let w = window(t, &y, a);
-    let nonempty = |w: &[f64]| {
-        if w.is_empty() {
-            Err("no samples in the window".to_string())
-        } else {
-            Ok(())
-        }
-    };
-    match a.metric.as_str() {
-        "overshoot_percent" => step().map(|m| m.overshoot_percent),
-        "settling_time_2" => step()?
-            .settling_time_2
-            .ok_or("does not settle within 2 %".into()),
-        "settling_time_5" => step()?
-            .settling_time_5
-            .ok_or("does not settle within 5 %".into()),
-        "rise_time" => step()?.rise_time.ok_or("does not reach 90 %".into()),
-        "steady_state_error" => step()?
-            .steady_state_error
-            .map(f64::abs)
-            .ok_or("a steady-state error needs a reference".into()),
-        "rms_error" => track().map(|e| e.rms),
-        "rms_error_percent" => {
-            let s = a.scale.ok_or("rms_error_percent needs a scale")?;
-            track().map(|e| 100.0 * e.rms / s)
-        }
-        "max_error" => track().map(|e| e.max_abs),
-        "max" => nonempty(&w).map(|_| w.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
-        "min" => nonempty(&w).map(|_| w.iter().copied().fold(f64::INFINITY, f64::min)),
-        "mean" => nonempty(&w).map(|_| w.iter().sum::<f64>() / w.len() as f64),
-        "final" => y.last().copied().ok_or("no samples".into()),
-        other => Err(format!("unknown metric '{other}' ({METRICS})")),
-    }
-}
-
-fn check_freq(ex: &Experiment, fr: &FrequencyResponse) -> Vec<Check> {
-    ex.acceptance
-        .iter()
-        .map(|a| {
-            let v: Result<f64, String> = match a.metric.as_str() {
-                "peak_db" => fr.peak().map(|p| p.magnitude_db).map_err(|e| e.to_string()),
-                "peak_hz" => fr.peak().map(|p| p.frequency_hz).map_err(|e| e.to_string()),
-                "phase_crossing_hz" => fr
-                    .phase_crossing_hz(a.phase.unwrap_or(-90.0))
-                    .map_err(|e| e.to_string())
-                    .and_then(|o| o.ok_or("the phase does not cross".into())),
-                "bandwidth_hz" => fr
-                    .bandwidth_hz()
-                    .map_err(|e| e.to_string())
-                    .and_then(|o| o.ok_or("no -3 dB crossing in the range".into())),
-                "dc_gain_db" => Ok(20.0 * fr.low_frequency_gain().log10()),
-                "gain_margin_db" => fr.margins().map_err(|e| e.to_string()).and_then(|m| {
-                    m.gain_margin_db
-                        .ok_or("the phase does not cross -180 deg in the range".into())
-                }),
-                "phase_crossover_hz" => fr.margins().map_err(|e| e.to_string()).and_then(|m| {
-                    m.phase_crossover_hz
-                        .ok_or("the phase does not cross -180 deg in the range".into())
-                }),
-                "phase_margin_deg" => fr.margins().map_err(|e| e.to_string()).and_then(|m| {
-                    m.phase_margin_deg
-                        .ok_or("|L| does not cross 0 dB in the range".into())
-                }),
-                "gain_crossover_hz" => fr.margins().map_err(|e| e.to_string()).and_then(|m| {
-                    m.gain_crossover_hz
-                        .ok_or("|L| does not cross 0 dB in the range".into())
-                }),
-                other => Err(format!("unknown frequency metric '{other}' ({METRICS})")),
-            };
-            make_check(ex, a, a.metric.clone(), v)
-        })
-        .collect()
 }
 
 #[cfg(test)]

@@ -1,0 +1,239 @@
+//! Running an experiment: its model from a [`ModelSource`] (files beside the experiment,
+//! or texts built into a program), the overrides applied, compiled, simulated or analysed
+//! in frequency about its operating point, and checked.
+
+use super::checks::{check_freq, check_time};
+use super::{file_loc, solver_options, Experiment, ExperimentResult, Kind, SimOverrides};
+use crate::analysis;
+use crate::compile::{compile, CompileOptions};
+use crate::graph::Loc;
+use crate::model::{ErrorKind, ModelError};
+use crate::sim::simulate;
+use crate::solve::Method;
+
+/// Where model files come from: the file system (relative to the experiment) or an
+/// embedded set (the shaker scenarios in the binary).
+pub trait ModelSource {
+    /// The text of the model `path` (as written in the experiment) and its display name.
+    fn model_text(&self, path: &str) -> Result<(String, String), ModelError>;
+}
+
+/// Models next to the experiment file.
+pub struct FileSource {
+    /// The experiment's folder.
+    pub dir: std::path::PathBuf,
+}
+
+impl ModelSource for FileSource {
+    fn model_text(&self, path: &str) -> Result<(String, String), ModelError> {
+        let p = self.dir.join(path);
+        let name = p.display().to_string();
+        let bytes = std::fs::read(&p).map_err(|e| {
+            ModelError::new(
+                ErrorKind::UnknownName,
+                Loc {
+                    file: name.clone(),
+                    line: 0,
+                    col: 0,
+                },
+                format!("cannot read the model file: {e}"),
+            )
+        })?;
+        let text = crate::model::text_of(&name, &bytes)?.to_string();
+        Ok((text, name))
+    }
+}
+
+/// Models embedded as (name, text) pairs; a name is the path as an experiment writes it,
+/// without leading `../` or `./` (`models/simplified.toml`).
+pub struct EmbeddedSource {
+    /// The files.
+    pub files: &'static [(&'static str, &'static str)],
+}
+
+impl ModelSource for EmbeddedSource {
+    fn model_text(&self, path: &str) -> Result<(String, String), ModelError> {
+        // `../models/x.toml` and `models/x.toml` name the same embedded file.
+        let mut key = path;
+        while let Some(k) = key.strip_prefix("../").or_else(|| key.strip_prefix("./")) {
+            key = k;
+        }
+        self.files
+            .iter()
+            .find(|(n, _)| *n == key)
+            .map(|(n, t)| (t.to_string(), format!("(embedded) {n}")))
+            .ok_or_else(|| {
+                ModelError::new(
+                    ErrorKind::UnknownName,
+                    Loc::default(),
+                    format!("no embedded model '{path}'"),
+                )
+            })
+    }
+}
+
+/// The parameter names of an experiment's model (after component expansion).
+pub fn model_param_names(
+    ex: &Experiment,
+    source: &dyn ModelSource,
+) -> Result<Vec<String>, ModelError> {
+    let (text, name) = source.model_text(&ex.model)?;
+    let mut spec = crate::model::read_model_str(&name, &text)?;
+    for (k, v) in &ex.set {
+        spec.set(k, v);
+    }
+    let model = crate::model::build(&spec)?;
+    Ok(model.params.iter().map(|p| p.name.clone()).collect())
+}
+
+/// Run an experiment; `extra_set` are overrides from the command line, applied after the
+/// experiment's own.
+pub fn run(
+    ex: &Experiment,
+    source: &dyn ModelSource,
+    extra_set: &[(String, String)],
+) -> Result<ExperimentResult, ModelError> {
+    run_with_progress(ex, source, extra_set, None)
+}
+
+/// [`run`], reporting the simulated time of a time experiment to `progress` (see
+/// [`crate::sim::simulate_with_progress`]).
+pub fn run_with_progress(
+    ex: &Experiment,
+    source: &dyn ModelSource,
+    extra_set: &[(String, String)],
+    progress: Option<&dyn Fn(crate::sim::Progress)>,
+) -> Result<ExperimentResult, ModelError> {
+    let start = std::time::Instant::now();
+    let (text, name) = source.model_text(&ex.model)?;
+    let mut spec = crate::model::read_model_str(&name, &text)?;
+    for (k, v) in ex.set.iter().chain(extra_set) {
+        spec.set(k, v);
+    }
+    let model = crate::model::build(&spec)?;
+    let inputs = match &ex.kind {
+        Kind::Frequency { input, rates, .. } => {
+            let mut v = vec![input.clone()];
+            v.extend(rates.iter().cloned());
+            v
+        }
+        Kind::Time => Vec::new(),
+    };
+    let sys = compile(
+        &model,
+        &CompileOptions {
+            energy: ex.energy && matches!(ex.kind, Kind::Time),
+            inputs,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| {
+        ModelError::new(
+            ErrorKind::Expression,
+            crate::error::compile_error_place(&model, &e),
+            e.to_string(),
+        )
+    })?;
+    let method = match &ex.solver {
+        Some(s) => Some(s.parse::<Method>().map_err(|e| {
+            ModelError::new(ErrorKind::UnknownName, file_loc(&ex.file), e.to_string())
+        })?),
+        None => None,
+    };
+    let overrides = SimOverrides {
+        method,
+        rtol: ex.rtol,
+        atol: ex.atol.clone(),
+        t_end: ex.t_end,
+        dt_out: ex.dt_out,
+        ..SimOverrides::default()
+    };
+    let opts = solver_options(&model, &sys, &overrides)
+        .map_err(|e| ModelError::new(ErrorKind::NonPhysical, file_loc(&ex.file), e.0))?;
+    let mut result = ExperimentResult {
+        experiment: ex.clone(),
+        sim: None,
+        freq: None,
+        checks: Vec::new(),
+        error: None,
+        seconds: 0.0,
+    };
+    match &ex.kind {
+        Kind::Time => {
+            let mut sim = match progress {
+                Some(hook) => crate::sim::simulate_with_progress(&sys, sys.x0(), &opts, hook),
+                None => simulate(&sys, &opts),
+            };
+            if let Some(e) = &sim.error {
+                result.error = Some(e.to_string());
+            }
+            if !ex.columns.is_empty() {
+                let mut idx = Vec::new();
+                for c in &ex.columns {
+                    let k = sim.names.iter().position(|n| n == c).ok_or_else(|| {
+                        ModelError::new(
+                            ErrorKind::UnknownName,
+                            file_loc(&ex.file),
+                            format!(
+                                "column '{c}' is not an output of the model (outputs: {})",
+                                sim.names.join(", ")
+                            ),
+                        )
+                    })?;
+                    idx.push(k);
+                }
+                let full = sim.clone();
+                sim.names = ex.columns.clone();
+                sim.rows = full
+                    .rows
+                    .iter()
+                    .map(|r| idx.iter().map(|&k| r[k]).collect())
+                    .collect();
+                // keep every column available to the metrics
+                result.checks = check_time(ex, &full, result.error.is_none());
+            } else {
+                result.checks = check_time(ex, &sim, result.error.is_none());
+            }
+            result.sim = Some(sim);
+        }
+        Kind::Frequency {
+            input,
+            output,
+            f_min,
+            f_max,
+            points,
+            rates,
+            response,
+            at,
+            hold,
+            settle,
+        } => {
+            let req = analysis::OperatingPointRequest {
+                at: at.clone(),
+                hold: hold.clone(),
+                settle: *settle,
+            };
+            let freq = analysis::FrequencyRequest {
+                input: input.clone(),
+                output: output.clone(),
+                rates: rates.clone(),
+                response: *response,
+                f_min: *f_min,
+                f_max: *f_max,
+                points: *points,
+            };
+            let out = analysis::find_operating_point(&sys, &req, &opts)
+                .and_then(|op| analysis::frequency_response(&sys, op.t, &op.x, &freq))
+                .map(|fa| fa.response);
+            match out {
+                Ok(fr) => {
+                    result.checks = check_freq(ex, &fr);
+                    result.freq = Some(fr);
+                }
+                Err(e) => result.error = Some(e.to_string()),
+            }
+        }
+    }
+    result.seconds = start.elapsed().as_secs_f64();
+    Ok(result)
+}

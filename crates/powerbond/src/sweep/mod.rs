@@ -1,0 +1,694 @@
+//! Parameter sweeps: one experiment run over a grid or a Monte Carlo sample of model
+//! parameters, in parallel, into one tidy table (one row per run: the varied values, the
+//! acceptance metrics with PASS/FAIL, the status); shards of a sweep for a cluster and
+//! their merging. `powerbond sweep` and `powerbond merge` are front-ends of this module;
+//! docs/sweeps.md describes the table.
+//!
+//! * [`plan`]: the `--vary` specs, the grid and the Monte Carlo draws, the shards;
+//! * [`table`]: the table's format, reading it back, [`merge`](table::merge);
+//! * [`Sweep`]: a planned sweep of one experiment, [`Sweep::run`] runs it on threads
+//!   with a progress callback.
+//!
+//! # Example: a damping sweep from Rust
+//!
+//! A mass-spring-damper (m = 1 kg, k = 100 N/m) pushed by a 1 N step force; the damping
+//! takes three values. The final position is F/k = 0.01 m whatever the damping, and the
+//! table has one row per run:
+//!
+//! ```
+//! use powerbond::experiment::{read_experiment_str, EmbeddedSource};
+//! use powerbond::sweep::{Sweep, SweepSpec, SweepRunOptions};
+//!
+//! static FILES: &[(&str, &str)] = &[(
+//!     "msd.toml",
+//!     r#"
+//!     [model]
+//!     name = "msd"
+//!     [parameters]
+//!     m = "1 kg"
+//!     k = "100 N/m"
+//!     b = "5 N*s/m"
+//!     [elements]
+//!     F = { type = "Se", effort = "1 N" }
+//!     J = { type = "1" }
+//!     M = { type = "I", I = "m", domain = "translation" }
+//!     K = { type = "C", C = "1/k" }
+//!     D = { type = "R", R = "b" }
+//!     [bonds]
+//!     b0 = "F -> J"
+//!     b1 = "J -> M"
+//!     b2 = "J -> K"
+//!     b3 = "J -> D"
+//!     [outputs]
+//!     x = "K.q"
+//!     [simulation]
+//!     t_end = 5.0
+//!     dt_out = 0.01
+//!     rtol = 1e-8
+//!     atol = 1e-12
+//!     "#,
+//! )];
+//! let text = r#"
+//! [experiment]
+//! name = "damping"
+//! model = "msd.toml"
+//! [[acceptance]]
+//! metric = "final"
+//! signal = "x"
+//! target = 0.01
+//! tol_percent = 1
+//! "#;
+//! let ex = read_experiment_str("damping.toml", text)?;
+//! let source = EmbeddedSource { files: FILES };
+//! let sweep = Sweep::new(SweepSpec {
+//!     vary: vec!["b=10,20,40".into()],
+//!     ..SweepSpec::new(&ex, &source, text)
+//! })?;
+//! let out = sweep.run(&SweepRunOptions::default(), &mut |_| {})?;
+//! assert_eq!(out.rows, 3);
+//! assert_eq!(out.failed, 0);
+//! assert_eq!(out.passed, 3); // x(5 s) is within 1 % of F/k for every damping
+//! let table = powerbond::sweep::table::Table::parse(&out.table, "sweep.csv".as_ref())?;
+//! assert_eq!(table.params(), ["b"]);
+//! assert_eq!(table.column("b"), [10.0, 20.0, 40.0]);
+//! for x in table.column("final(x)") {
+//!     assert!((x - 0.01).abs() < 1e-4, "{x}");
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod plan;
+pub mod table;
+
+pub use plan::{parse_shard, parse_vary, resolve, Dist, Plan, Values, Vary};
+pub use table::{merge, Merged, Table};
+
+use crate::experiment::{self, Experiment, Kind, ModelSource};
+use crate::model::ModelError;
+use plan::value_text;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use table::{columns, field};
+
+/// What can go wrong in a sweep.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// A bad request: a `--vary` spec, a parameter name, a shard, a table that is not a
+    /// sweep table or tables that do not belong together.
+    #[error("{0}")]
+    Invalid(String),
+    /// The experiment's model is bad.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// Reading or writing a file.
+    #[error("{what} {path}: {source}")]
+    Io {
+        /// "creating", "writing", "reading".
+        what: &'static str,
+        /// The file.
+        path: String,
+        /// What went wrong.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl SweepError {
+    /// A bad request.
+    pub fn invalid(m: impl Into<String>) -> SweepError {
+        SweepError::Invalid(m.into())
+    }
+
+    /// An I/O error on `path`.
+    pub fn io(what: &'static str, path: &Path, source: std::io::Error) -> SweepError {
+        SweepError::Io {
+            what,
+            path: path.display().to_string(),
+            source,
+        }
+    }
+
+    /// The class of the error (bad input, or the file system).
+    pub fn class(&self) -> crate::error::Class {
+        match self {
+            SweepError::Invalid(_) | SweepError::Model(_) => crate::error::Class::BadInput,
+            SweepError::Io { .. } => crate::error::Class::Io,
+        }
+    }
+}
+
+/// A model source with one model text, shared by the worker threads.
+struct FixedSource {
+    text: String,
+    name: String,
+}
+
+impl ModelSource for FixedSource {
+    fn model_text(&self, _path: &str) -> Result<(String, String), ModelError> {
+        Ok((self.text.clone(), self.name.clone()))
+    }
+}
+
+/// FNV-1a, 64 bit: the sweep id is a hash of what defines the runs.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+/// The metric column names of an experiment, in the order of its acceptance bounds
+/// (the names `powerbond run` prints in its summary), made unique.
+pub fn metric_columns(ex: &Experiment) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for a in &ex.acceptance {
+        let base = match (&ex.kind, &a.signal) {
+            (Kind::Time, Some(s)) if !s.is_empty() => format!("{}({s})", a.metric),
+            _ => a.metric.clone(),
+        };
+        let mut name = base.clone();
+        let mut k = 2;
+        while out.contains(&name) {
+            name = format!("{base}_{k}");
+            k += 1;
+        }
+        out.push(name);
+    }
+    out
+}
+/// The SI unit of a parameter, from its dimension ("kg" for a mass; "-" when unknown).
+pub fn si_unit(dim: Option<crate::units::Dimension>) -> String {
+    match dim {
+        Some(d) if d.is_dimensionless() => "-".into(),
+        Some(d) => {
+            let s = d.describe();
+            match (s.rfind('('), s.ends_with(')')) {
+                // "damping (kg/s = N s/m)": the first form.
+                (Some(i), true) => s[i + 1..s.len() - 1]
+                    .split(" = ")
+                    .next()
+                    .unwrap_or_default()
+                    .to_string(),
+                _ => s,
+            }
+        }
+        None => "-".into(),
+    }
+}
+
+/// The unit of a metric column (`overshoot_percent(x)`, `peak_hz`, ...): from the metric
+/// itself (%, s, dB, Hz, deg, - for `completed`), or for a metric in the signal's own unit
+/// (max, min, mean, final, steady_state_error, rms_error, max_error) `signal_unit`, the
+/// unit of the signal; "" when unknown.
+pub fn metric_unit(col: &str, signal_unit: Option<&str>) -> String {
+    let m = col.split('(').next().unwrap_or(col);
+    // A repeated metric is made unique with a suffix `_2`, `_3`.
+    let m = match m.rsplit_once('_') {
+        Some((head, n))
+            if n.chars().all(|c| c.is_ascii_digit())
+                && !n.is_empty()
+                && head != "settling_time" =>
+        {
+            head
+        }
+        _ => m,
+    };
+    match m {
+        "overshoot_percent" | "rms_error_percent" => "%".into(),
+        "settling_time_2" | "settling_time_5" | "rise_time" => "s".into(),
+        "peak_db" | "dc_gain_db" | "gain_margin_db" => "dB".into(),
+        "peak_hz" | "phase_crossing_hz" | "bandwidth_hz" | "phase_crossover_hz"
+        | "gain_crossover_hz" => "Hz".into(),
+        "phase_margin_deg" => "deg".into(),
+        "completed" => "-".into(),
+        "max" | "min" | "mean" | "final" | "steady_state_error" | "rms_error" | "max_error" => {
+            signal_unit.unwrap_or_default().to_string()
+        }
+        _ => String::new(),
+    }
+}
+
+/// One finished run.
+struct Row {
+    index: usize,
+    line: String,
+    failed: bool,
+    all_pass: bool,
+}
+
+/// Everything a worker needs for a run.
+struct Ctx<'a> {
+    ex: &'a Experiment,
+    source: &'a FixedSource,
+    base_set: &'a [(String, String)],
+    plan: &'a Plan,
+    n_metrics: usize,
+    runs_dir: Option<PathBuf>,
+    width: usize,
+}
+
+/// Run `r` and format its table row; only I/O errors are errors.
+fn run_one(ctx: &Ctx<'_>, r: usize) -> Result<Row, SweepError> {
+    let vals = ctx.plan.values(r);
+    let mut set: Vec<(String, String)> = ctx.base_set.to_vec();
+    let mut si = Vec::with_capacity(vals.len());
+    for (v, x) in ctx.plan.vary.iter().zip(&vals) {
+        let text = value_text(*x, &v.unit);
+        si.push(
+            crate::units::parse_quantity(&text)
+                .map(|q| q.value)
+                .unwrap_or(*x),
+        );
+        set.push((v.name.clone(), text));
+    }
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        experiment::run(ctx.ex, ctx.source, &set)
+    }));
+    let mut line = format!("{r}");
+    for v in &si {
+        let _ = write!(line, ",{v}");
+    }
+    let mut message = String::new();
+    let mut cells = vec![(String::new(), String::new()); ctx.n_metrics];
+    let mut all_pass = false;
+    let failed = match outcome {
+        Err(_) => {
+            message = "internal error: the run panicked".into();
+            true
+        }
+        Ok(Err(e)) => {
+            message = e.to_string();
+            true
+        }
+        Ok(Ok(res)) => {
+            all_pass = res.error.is_none() && res.checks.iter().all(|c| c.pass);
+            let mut notes = Vec::new();
+            for (k, c) in res.checks.iter().enumerate().take(ctx.n_metrics) {
+                cells[k] = (
+                    format!("{}", c.value),
+                    if c.pass { "PASS" } else { "FAIL" }.to_string(),
+                );
+                if !c.note.is_empty() {
+                    notes.push(format!("{}: {}", c.metric, c.note));
+                }
+            }
+            if let Some(e) = &res.error {
+                message = e.clone();
+            }
+            if !notes.is_empty() {
+                if !message.is_empty() {
+                    message.push_str("; ");
+                }
+                message.push_str(&notes.join("; "));
+            }
+            if let Some(dir) = &ctx.runs_dir {
+                let path = dir.join(format!("run-{r:0w$}.csv", w = ctx.width));
+                if let Some(sim) = &res.sim {
+                    let mut f = std::fs::File::create(&path)
+                        .map_err(|e| SweepError::io("creating", &path, e))?;
+                    sim.write_csv(&mut f)
+                        .map_err(|e| SweepError::io("writing", &path, e))?;
+                } else if let Some(fr) = &res.freq {
+                    std::fs::write(&path, fr.to_csv())
+                        .map_err(|e| SweepError::io("writing", &path, e))?;
+                }
+            }
+            res.error.is_some()
+        }
+    };
+    let _ = write!(line, ",{}", if failed { "failed" } else { "ok" });
+    for (v, p) in &cells {
+        let _ = write!(line, ",{v},{p}");
+    }
+    let _ = write!(
+        line,
+        ",{},{}",
+        if all_pass { "PASS" } else { "FAIL" },
+        field(&message)
+    );
+    Ok(Row {
+        index: r,
+        line,
+        failed,
+        all_pass,
+    })
+}
+
+/// What defines a sweep: the experiment, where its model comes from, the varied
+/// parameters and the fixed overrides. [`SweepSpec::new`] gives one without variations.
+#[derive(Clone)]
+pub struct SweepSpec<'a> {
+    /// The experiment every run runs.
+    pub experiment: &'a Experiment,
+    /// Where its model comes from.
+    pub source: &'a dyn ModelSource,
+    /// The experiment file's text (part of the sweep id).
+    pub experiment_text: &'a str,
+    /// Where the experiment file is, for the table's header.
+    pub experiment_path: String,
+    /// The varied parameters, as `powerbond sweep --vary` takes them ([`parse_vary`]).
+    pub vary: Vec<String>,
+    /// Overrides in every run (NAME, VALUE), names resolved like the varied ones.
+    pub set: Vec<(String, String)>,
+    /// Monte Carlo samples (needed with a `~` parameter).
+    pub samples: Option<usize>,
+    /// The seed of the Monte Carlo draws.
+    pub seed: u64,
+    /// Run only shard I of N (1-based): the runs whose index modulo N is I - 1.
+    pub shard: Option<(usize, usize)>,
+}
+
+impl<'a> SweepSpec<'a> {
+    /// A sweep of `experiment` (its file's text `experiment_text`) with nothing varied
+    /// yet, seed 0, every run.
+    pub fn new(
+        experiment: &'a Experiment,
+        source: &'a dyn ModelSource,
+        experiment_text: &'a str,
+    ) -> SweepSpec<'a> {
+        SweepSpec {
+            experiment,
+            source,
+            experiment_text,
+            experiment_path: experiment.file.clone(),
+            vary: Vec::new(),
+            set: Vec::new(),
+            samples: None,
+            seed: 0,
+            shard: None,
+        }
+    }
+}
+
+/// How [`Sweep::run`] runs.
+#[derive(Clone, Debug, Default)]
+pub struct SweepRunOptions {
+    /// Runs in parallel (None: the number of cores).
+    pub jobs: Option<usize>,
+    /// Write each run's trajectory (or frequency response) as `run-INDEX.csv` here.
+    pub runs_dir: Option<PathBuf>,
+}
+
+/// Progress of [`Sweep::run`], reported after each finished run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SweepProgress {
+    /// Runs finished.
+    pub done: usize,
+    /// Runs of this sweep (or shard).
+    pub of: usize,
+    /// Runs that failed so far.
+    pub failed: usize,
+}
+
+/// What [`Sweep::run`] gives.
+#[derive(Clone, Debug)]
+pub struct SweepOutcome {
+    /// The table (header, columns, rows sorted by run).
+    pub table: String,
+    /// Runs done.
+    pub rows: usize,
+    /// Runs that failed (bad values, a failed simulation).
+    pub failed: usize,
+    /// Runs in which every acceptance bound held.
+    pub passed: usize,
+}
+
+/// A planned sweep.
+pub struct Sweep {
+    ex: Experiment,
+    src: FixedSource,
+    base_set: Vec<(String, String)>,
+    /// The runs.
+    pub plan: Plan,
+    /// The model's parameter names (after component expansion).
+    pub model_params: Vec<String>,
+    /// The varied parameters (resolved names).
+    pub params: Vec<String>,
+    /// The metric columns.
+    pub metrics: Vec<String>,
+    /// The SI unit of each varied parameter ("-" when dimensionless or unknown).
+    pub units: Vec<String>,
+    /// The unit of each metric ("" when unknown).
+    pub metric_units: Vec<String>,
+    /// The sweep id: a hash of what defines the runs (not of paths or of the shard).
+    pub id: String,
+    /// The shard run, if any.
+    pub shard: Option<(usize, usize)>,
+    header: String,
+}
+
+impl Sweep {
+    /// Plan the sweep: read the model, resolve the names, draw the samples.
+    pub fn new(spec: SweepSpec<'_>) -> Result<Sweep, SweepError> {
+        let ex = spec.experiment;
+        let (model_text, model_name) = spec.source.model_text(&ex.model)?;
+        let src = FixedSource {
+            text: model_text,
+            name: model_name,
+        };
+        // The parameters of the model, with their dimensions (for the units).
+        let mut mspec = crate::model::read_model_str(&src.name, &src.text)?;
+        for (k, v) in &ex.set {
+            mspec.set(k, v);
+        }
+        let model = crate::model::build(&mspec)?;
+        let names: Vec<String> = model.params.iter().map(|p| p.name.clone()).collect();
+        let mut base_set = Vec::new();
+        for (k, v) in &spec.set {
+            let k = resolve(k, &names, "--set").map_err(SweepError::Invalid)?;
+            base_set.push((k, v.clone()));
+        }
+        let mut vary = Vec::new();
+        for s in &spec.vary {
+            let mut v = parse_vary(s).map_err(SweepError::Invalid)?;
+            v.name = resolve(&v.name, &names, "--vary").map_err(SweepError::Invalid)?;
+            if vary.iter().any(|w: &Vary| w.name == v.name) {
+                return Err(SweepError::invalid(format!(
+                    "--vary {}: the parameter is varied twice",
+                    v.name
+                )));
+            }
+            if base_set.iter().any(|(k, _)| *k == v.name) {
+                return Err(SweepError::invalid(format!(
+                    "--vary {}: the parameter is also given to --set",
+                    v.name
+                )));
+            }
+            vary.push(v);
+        }
+        let plan = Plan::new(vary, spec.samples, spec.seed).map_err(SweepError::Invalid)?;
+        if let Some((i, n)) = spec.shard {
+            if i == 0 || n == 0 || i > n {
+                return Err(SweepError::invalid(format!(
+                    "shard {i}/{n}: need 1 <= I <= N"
+                )));
+            }
+        }
+        let params: Vec<String> = plan.vary.iter().map(|v| v.name.clone()).collect();
+        let metrics = metric_columns(ex);
+        let units: Vec<String> = params
+            .iter()
+            .map(|n| {
+                si_unit(
+                    model
+                        .params
+                        .iter()
+                        .find(|p| &p.name == n)
+                        .and_then(|p| p.dim),
+                )
+            })
+            .collect();
+        // A signal's unit is not known before a run (see `metric_unit`).
+        let metric_units: Vec<String> = metrics.iter().map(|m| metric_unit(m, None)).collect();
+
+        let mut key = spec.experiment_text.as_bytes().to_vec();
+        key.extend_from_slice(src.text.as_bytes());
+        let mut tail = format!(
+            "|{}|seed={}|samples={:?}",
+            env!("CARGO_PKG_VERSION"),
+            spec.seed,
+            spec.samples
+        );
+        for v in &plan.vary {
+            let _ = write!(tail, "|{}{}", v.name, v.spec);
+        }
+        for (k, v) in &base_set {
+            let _ = write!(tail, "|set {k}={v}");
+        }
+        key.extend_from_slice(tail.as_bytes());
+        let id = format!("{:016x}", fnv1a(&key));
+
+        let mut header = String::new();
+        let _ = writeln!(
+            header,
+            "# powerbond sweep table (docs/sweeps.md); read with pandas.read_csv(path, comment=\"#\")"
+        );
+        let _ = writeln!(header, "# sweep_id: {id}");
+        let _ = writeln!(
+            header,
+            "# experiment: {} ({})",
+            ex.name, spec.experiment_path
+        );
+        let _ = writeln!(header, "# runs: {}", plan.total);
+        for v in &plan.vary {
+            let _ = writeln!(header, "# vary: {}{}", v.name, v.spec);
+        }
+        if spec.samples.is_some() {
+            let _ = writeln!(header, "# samples: {} seed: {}", plan.samples, spec.seed);
+        }
+        for (k, v) in &base_set {
+            let _ = writeln!(header, "# set: {k}={v}");
+        }
+        let _ = writeln!(
+            header,
+            "# units: {}",
+            params
+                .iter()
+                .zip(&units)
+                .map(|(p, u)| format!("{p}={u}"))
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+        let known: Vec<String> = metrics
+            .iter()
+            .zip(&metric_units)
+            .filter(|(_, u)| !u.is_empty())
+            .map(|(m, u)| format!("{m}={u}"))
+            .collect();
+        if !known.is_empty() {
+            let _ = writeln!(header, "# metric_units: {}", known.join("; "));
+        }
+        Ok(Sweep {
+            ex: ex.clone(),
+            src,
+            base_set,
+            plan,
+            model_params: names,
+            params,
+            metrics,
+            units,
+            metric_units,
+            id,
+            shard: spec.shard,
+            header,
+        })
+    }
+
+    /// The experiment.
+    pub fn experiment(&self) -> &Experiment {
+        &self.ex
+    }
+
+    /// The indices of the runs of this sweep (or shard).
+    pub fn indices(&self) -> Vec<usize> {
+        match self.shard {
+            Some((i, n)) => (0..self.plan.total).filter(|r| r % n == i - 1).collect(),
+            None => (0..self.plan.total).collect(),
+        }
+    }
+
+    /// The table's file name: `sweep.csv`, or `sweep-shard-I-of-N.csv` for a shard.
+    pub fn table_name(&self) -> String {
+        match self.shard {
+            Some((i, n)) => format!("sweep-shard-{i}-of-{n}.csv"),
+            None => "sweep.csv".into(),
+        }
+    }
+
+    /// The threads `opts` asks for, for this many runs.
+    pub fn threads(&self, opts: &SweepRunOptions) -> usize {
+        let jobs = opts.jobs.unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        });
+        jobs.min(self.indices().len()).max(1)
+    }
+
+    /// Run the sweep on [`Sweep::threads`] threads, calling `progress` (on the calling
+    /// thread) after each run. A run that fails is a row with status `failed` and its
+    /// message; only I/O errors (writing a trajectory) stop the sweep.
+    pub fn run(
+        &self,
+        opts: &SweepRunOptions,
+        progress: &mut dyn FnMut(SweepProgress),
+    ) -> Result<SweepOutcome, SweepError> {
+        if opts.jobs == Some(0) {
+            return Err(SweepError::invalid("--jobs must be at least 1"));
+        }
+        let indices = self.indices();
+        if let Some(d) = &opts.runs_dir {
+            std::fs::create_dir_all(d).map_err(|e| SweepError::io("creating", d, e))?;
+        }
+        let ctx = Ctx {
+            ex: &self.ex,
+            source: &self.src,
+            base_set: &self.base_set,
+            plan: &self.plan,
+            n_metrics: self.metrics.len(),
+            runs_dir: opts.runs_dir.clone(),
+            width: format!("{}", self.plan.total.saturating_sub(1)).len(),
+        };
+        let threads = self.threads(opts);
+        let next = AtomicUsize::new(0);
+        let (tx, rx) = std::sync::mpsc::channel::<Result<Row, SweepError>>();
+        let mut rows: Vec<Row> = Vec::with_capacity(indices.len());
+        let mut first_err: Option<SweepError> = None;
+        std::thread::scope(|scope| {
+            for _ in 0..threads {
+                let tx = tx.clone();
+                let (ctx, next, indices) = (&ctx, &next, &indices);
+                scope.spawn(move || loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&r) = indices.get(k) else { break };
+                    let res = run_one(ctx, r);
+                    let stop = res.is_err();
+                    if tx.send(res).is_err() || stop {
+                        // An I/O error: stop handing out runs.
+                        next.store(usize::MAX / 2, Ordering::Relaxed);
+                        break;
+                    }
+                });
+            }
+            drop(tx);
+            let mut failed = 0;
+            for res in rx {
+                match res {
+                    Ok(row) => {
+                        failed += usize::from(row.failed);
+                        rows.push(row);
+                        progress(SweepProgress {
+                            done: rows.len(),
+                            of: indices.len(),
+                            failed,
+                        });
+                    }
+                    Err(e) => {
+                        first_err.get_or_insert(e);
+                    }
+                }
+            }
+        });
+        if let Some(e) = first_err {
+            return Err(e);
+        }
+        rows.sort_by_key(|r| r.index);
+        let mut table = self.header.clone();
+        table.push_str(&match self.shard {
+            Some((i, n)) => format!("# shard: {i}/{n} (runs with index % {n} == {})\n", i - 1),
+            None => "# shard: all\n".to_string(),
+        });
+        let _ = writeln!(table, "{}", columns(&self.params, &self.metrics));
+        for r in &rows {
+            let _ = writeln!(table, "{}", r.line);
+        }
+        Ok(SweepOutcome {
+            table,
+            rows: rows.len(),
+            failed: rows.iter().filter(|r| r.failed).count(),
+            passed: rows.iter().filter(|r| r.all_pass).count(),
+        })
+    }
+}
