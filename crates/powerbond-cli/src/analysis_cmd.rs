@@ -7,6 +7,7 @@
 
 use crate::{bad_input, load_with, plot, Failure};
 use anyhow::{anyhow, Context};
+use powerbond::analysis::table::ResultTable;
 use powerbond::analysis::{
     self, AnalysisError, FoundOperatingPoint, LinearModel, Matrix, Mode, OperatingPoint,
     OperatingPointRequest,
@@ -732,150 +733,6 @@ fn fmt_short(v: f64) -> String {
 
 // ---------------------------------------------------------------- metrics
 
-/// A CSV table of numbers with a `time` first column.
-struct Table {
-    names: Vec<String>,
-    /// One vector per column, `cols[0]` the time.
-    cols: Vec<Vec<f64>>,
-    /// The file line of each row (1-based).
-    lines: Vec<usize>,
-}
-
-fn split_csv_line(line: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match c {
-            '"' if quoted && chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            '"' => quoted = !quoted,
-            ',' if !quoted => out.push(std::mem::take(&mut cur).trim().to_string()),
-            c => cur.push(c),
-        }
-    }
-    out.push(cur.trim().to_string());
-    out
-}
-
-fn read_table(path: &Path) -> Result<Table, Failure> {
-    let bytes =
-        std::fs::read(path).map_err(|e| bad_input(anyhow!("reading {}: {e}", path.display())))?;
-    let text = std::str::from_utf8(&bytes)
-        .map_err(|e| bad_input(anyhow!("{}: not UTF-8 text ({e})", path.display())))?;
-    let place = path.display().to_string();
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
-        .filter(|(_, l)| !l.trim().is_empty());
-    let (hline, header) = lines
-        .next()
-        .ok_or_else(|| bad_input(anyhow!("{place}: the file is empty")))?;
-    let names = split_csv_line(header.trim_start_matches('\u{feff}'));
-    if names.first().map(String::as_str) != Some("time") {
-        return Err(bad_input(anyhow!(
-            "{place}: line {hline}: the header must start with a 'time' column (a CSV written by powerbond simulate or run), found '{}'",
-            names.first().cloned().unwrap_or_default()
-        )));
-    }
-    if let Some(k) = names.iter().position(|n| n.is_empty()) {
-        return Err(bad_input(anyhow!(
-            "{place}: line {hline}: column {} of the header has no name",
-            k + 1
-        )));
-    }
-    let mut cols = vec![Vec::new(); names.len()];
-    let mut line_nos = Vec::new();
-    for (no, line) in lines {
-        let fields = split_csv_line(line);
-        if fields.len() != names.len() {
-            return Err(bad_input(anyhow!(
-                "{place}: line {no}: {} fields, but the header has {} ({})",
-                fields.len(),
-                names.len(),
-                names.join(",")
-            )));
-        }
-        for (k, f) in fields.iter().enumerate() {
-            let v: f64 = f.parse().map_err(|_| {
-                bad_input(anyhow!(
-                    "{place}: line {no}: column '{}': '{f}' is not a number",
-                    names[k]
-                ))
-            })?;
-            cols[k].push(v);
-        }
-        line_nos.push(no);
-    }
-    if line_nos.is_empty() {
-        return Err(bad_input(anyhow!("{place}: no data rows after the header")));
-    }
-    Ok(Table {
-        names,
-        cols,
-        lines: line_nos,
-    })
-}
-
-impl Table {
-    /// A column by name, checked to be finite.
-    fn column(&self, name: &str, place: &str) -> Result<&[f64], Failure> {
-        let k = self.names.iter().position(|n| n == name).ok_or_else(|| {
-            bad_input(anyhow!(
-                "{place}: no column '{name}'; the columns are: {}",
-                self.names.join(", ")
-            ))
-        })?;
-        let c = &self.cols[k];
-        if let Some(i) = c.iter().position(|v| !v.is_finite()) {
-            return Err(bad_input(anyhow!(
-                "{place}: line {}: column '{name}' is not finite ({})",
-                self.lines[i],
-                c[i]
-            )));
-        }
-        Ok(c)
-    }
-}
-
-fn interp(t: &[f64], y: &[f64], tq: f64) -> f64 {
-    let k = t.partition_point(|&v| v <= tq);
-    if k == 0 {
-        return y[0];
-    }
-    if k >= t.len() {
-        return y[t.len() - 1];
-    }
-    let (t0, t1) = (t[k - 1], t[k]);
-    if t1 <= t0 {
-        return y[k];
-    }
-    y[k - 1] + (y[k] - y[k - 1]) * (tq - t0) / (t1 - t0)
-}
-
-/// The samples inside (from, to) with the signals interpolated at both ends.
-fn window(t: &[f64], sigs: &[&[f64]], from: f64, to: f64) -> (Vec<f64>, Vec<Vec<f64>>) {
-    let mut tw = vec![from];
-    let mut sw: Vec<Vec<f64>> = sigs.iter().map(|y| vec![interp(t, y, from)]).collect();
-    for (k, &tk) in t.iter().enumerate() {
-        if tk > from && tk < to {
-            tw.push(tk);
-            for (w, y) in sw.iter_mut().zip(sigs) {
-                w.push(y[k]);
-            }
-        }
-    }
-    tw.push(to);
-    for (w, y) in sw.iter_mut().zip(sigs) {
-        w.push(interp(t, y, to));
-    }
-    (tw, sw)
-}
-
 fn opt_time(v: Option<f64>) -> String {
     match v {
         Some(v) => format!("{} s", fmt_num(v)),
@@ -886,8 +743,13 @@ fn opt_time(v: Option<f64>) -> String {
 /// `powerbond metrics`.
 pub fn metrics(a: MetricsArgs) -> Result<(), Failure> {
     let place = a.file.display().to_string();
-    let table = read_table(&a.file)?;
-    let t = table.column("time", &place)?;
+    let table = ResultTable::read(&a.file).map_err(|m| bad_input(anyhow!(m)))?;
+    let col = |name: &str| {
+        table
+            .column(name, &place)
+            .map_err(|m| bad_input(anyhow!(m)))
+    };
+    let t = col("time")?;
     if let Some(k) = t.windows(2).position(|w| w[1] < w[0]) {
         return Err(bad_input(anyhow!(
             "{place}: line {}: time {} is before the previous {}",
@@ -896,9 +758,9 @@ pub fn metrics(a: MetricsArgs) -> Result<(), Failure> {
             t[k]
         )));
     }
-    let y = table.column(&a.signal, &place)?;
+    let y = col(&a.signal)?;
     let r = match &a.reference {
-        Some(name) => Some(table.column(name, &place)?),
+        Some(name) => Some(col(name)?),
         None => None,
     };
     let (t0, t1) = (t[0], t[t.len() - 1]);
@@ -939,7 +801,7 @@ pub fn metrics(a: MetricsArgs) -> Result<(), Failure> {
     if let Some(r) = r {
         sigs.push(r);
     }
-    let (tw, sw) = window(t, &sigs, from, to);
+    let (tw, sw) = powerbond::analysis::table::window(t, &sigs, from, to);
     let yw = &sw[0];
     let rw = sw.get(1);
 
@@ -1062,10 +924,5 @@ mod tests {
         assert_eq!(fmt_num(-2.5e7), "-2.5e7");
         assert_eq!(fmt_num(0.5), "0.5");
         assert_eq!(fmt_num(-1e-300), "-1e-300");
-    }
-
-    #[test]
-    fn csv_split() {
-        assert_eq!(split_csv_line("a, b,\"c,d\""), vec!["a", "b", "c,d"]);
     }
 }

@@ -4,7 +4,7 @@
 use crate::plot;
 use anyhow::Context;
 use powerbond::experiment::{
-    self, Check, EmbeddedSource, Experiment, ExperimentResult, ModelSource,
+    self, Check, EmbeddedSource, Experiment, ExperimentResult, ModelSource, Scenario,
 };
 use std::path::{Path, PathBuf};
 
@@ -287,20 +287,18 @@ fn time_figure(res: &ExperimentResult, sim: &powerbond::sim::SimResult) -> plot:
     fig
 }
 
-/// The names of the embedded shaker scenarios (the experiments' names), in run order.
+/// The names of the embedded shaker scenarios, in run order: the file stems, which are
+/// the experiments' names (`front_cli.rs` checks they agree). Cheap: the help text of
+/// every invocation is built from them, without parsing the experiments.
 pub fn shaker_names() -> Vec<String> {
     SHAKER_EXPERIMENTS
         .iter()
-        .map(|(file, text)| {
-            experiment::read_experiment_str(file, text)
-                .map(|e| e.name)
-                .unwrap_or_else(|_| file.trim_end_matches(".toml").to_string())
-        })
+        .map(|(file, _)| file.trim_end_matches(".toml").to_string())
         .collect()
 }
 
 /// The embedded shaker experiments, all or those named in `only` (each must be one).
-pub fn shaker(only: &[String]) -> Result<Vec<(Experiment, Box<dyn ModelSource>)>, String> {
+pub fn shaker(only: &[String]) -> Result<Vec<Scenario>, String> {
     let mut list = Vec::new();
     for (name, text) in SHAKER_EXPERIMENTS {
         let ex = experiment::read_experiment_str(&format!("(embedded) experiments/{name}"), text)

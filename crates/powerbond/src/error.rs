@@ -23,9 +23,9 @@ pub enum Error {
     Compile {
         /// Where.
         loc: Loc,
-        /// What.
+        /// What (boxed: a compile error is large).
         #[source]
-        source: CompileError,
+        source: Box<CompileError>,
     },
     /// Solver options that cannot run (an end time before the start, a zero interval, ...).
     #[error(transparent)]
@@ -70,7 +70,7 @@ impl Error {
             // (A model file that cannot be read is reported as a model error today; when
             // it gets its own error kind it belongs to `Class::Io`.)
             Error::Model(_) => Class::BadInput,
-            Error::Compile { source, .. } => match source {
+            Error::Compile { source, .. } => match **source {
                 CompileError::Internal(_) => Class::Io,
                 _ => Class::BadInput,
             },
@@ -96,7 +96,7 @@ impl Error {
     pub fn compile(model: &Model, source: CompileError) -> Error {
         Error::Compile {
             loc: compile_error_place(model, &source),
-            source,
+            source: Box::new(source),
         }
     }
 }

@@ -61,6 +61,7 @@ pub mod freq;
 pub mod linearize;
 pub mod metrics;
 pub mod operating;
+pub mod table;
 
 pub use freq::{
     bode, dc_gain, modes, poles, response_at, zeros, Complex64, FrequencyResponse, Margins, Mode,
