@@ -1,7 +1,7 @@
 //! powerbond: bond-graph modelling and simulation.
 //!
 //! The data flow, one module per stage:
-//! [`model`] (file or [`ModelSpec`](model::ModelSpec) → validated [`graph::Model`]) →
+//! [`model`] (file or [`ModelSpec`] → validated [`graph::Model`]) →
 //! [`causality`] (causal strokes) → [`compile`] (state equations in the [`expr`] IR,
 //! exact Jacobian) → [`solve`] (trajectories) → [`sim`] (outputs, CSV); [`analysis`]
 //! linearises compiled systems and measures responses, [`components`] is the library of
@@ -11,7 +11,7 @@
 //!
 //! # A model in code
 //!
-//! A model need not come from a file: [`ModelSpec`](model::ModelSpec) has builder
+//! A model need not come from a file: [`ModelSpec`] has builder
 //! methods for parameters, elements, components, signal blocks, bonds and outputs, with
 //! the same field names and value syntax as the TOML format (docs/model-format.md). Here a
 //! capacitor `C1` of 500 µF charged to 1 mC discharges through a 2 kΩ resistor `R1`, both on
@@ -70,7 +70,7 @@
 //!
 //! # The short way: load, set a parameter, simulate, read a column
 //!
-//! The crate root re-exports what a user needs ([`load`], [`ModelSpec`], [`compile`],
+//! The crate root re-exports what a user needs ([`load`], [`ModelSpec`], [`System`],
 //! [`solver_options`], [`simulate`], [`SimResult`], [`Error`], ...). The RC circuit of
 //! `examples/verification/rc_discharge.toml` (R = 1 Ω, C = 1 F) with R set to 2 Ω: the
 //! time constant becomes R C = 2 s, so the voltage after 2 s is `v(0) / e`. Every stage's
@@ -111,7 +111,7 @@ pub mod units;
 
 // The facade: the types a user needs, flat at the crate root.
 pub use analysis::{FrequencyResponse, LinearModel, OperatingPoint};
-pub use compile::{compile, CompileOptions, System};
+pub use compile::{CompileOptions, System};
 pub use error::{Class, Error};
 pub use experiment::{solver_options, Experiment, ExperimentResult, SimOverrides};
 pub use graph::Model;

@@ -42,7 +42,7 @@ atol = 1e-12
 
 fn rc() -> (powerbond::Model, powerbond::System) {
     let model = powerbond::load_str("rc_source.toml", RC_SOURCE).expect("model");
-    let sys = powerbond::compile(&model, &CompileOptions::default()).expect("compiles");
+    let sys = powerbond::compile::compile(&model, &CompileOptions::default()).expect("compiles");
     (model, sys)
 }
 
@@ -151,7 +151,7 @@ fn the_frequency_chain_matches_the_mass_spring_damper_transfer_function() {
         "#,
     )
     .unwrap();
-    let sys = powerbond::compile(
+    let sys = powerbond::compile::compile(
         &model,
         &CompileOptions {
             inputs: vec!["F".into()],

@@ -5,7 +5,7 @@
 //! docs/sweeps.md describes the table.
 //!
 //! * [`plan`]: the `--vary` specs, the grid and the Monte Carlo draws, the shards;
-//! * [`table`]: the table's format, reading it back, [`merge`](table::merge);
+//! * [`table`]: the table's format, reading it back, [`table::merge`];
 //! * [`Sweep`]: a planned sweep of one experiment, [`Sweep::run`] runs it on threads
 //!   with a progress callback.
 //!
