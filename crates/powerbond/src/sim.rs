@@ -1,4 +1,11 @@
-//! Running a compiled [`System`] and collecting its outputs.
+//! Running a compiled [`System`] and collecting its outputs, with their units
+//! ([`output_units`]), and writing and reading them as CSV ([`csv`]).
+
+pub mod csv;
+pub mod output_units;
+
+pub use csv::{read_csv, CsvError, CsvTable};
+pub use output_units::Unit;
 
 use crate::compile::System;
 use crate::solve::{solve, AutoChoice, Method, OdeSystem, SolveError, SolverOptions, SolverStats};
@@ -34,6 +41,9 @@ impl OdeSystem for System {
 pub struct SimResult {
     /// Output column names (without `time`).
     pub names: Vec<String>,
+    /// The unit of each output, parallel to `names` (inferred from the model, see
+    /// [`output_units`]; [`Unit::Unknown`] where it cannot be).
+    pub units: Vec<Unit>,
     /// Output instants (s).
     pub t: Vec<f64>,
     /// One row of outputs per instant.
@@ -59,19 +69,28 @@ impl SimResult {
         Some(self.rows.iter().map(|r| r[k]).collect())
     }
 
+    /// The unit of an output by name.
+    pub fn unit(&self, name: &str) -> Option<&Unit> {
+        let k = self.names.iter().position(|n| n == name)?;
+        self.units.get(k)
+    }
+
     /// Value of an output at the last instant.
     pub fn last(&self, name: &str) -> Option<f64> {
         let k = self.names.iter().position(|n| n == name)?;
         self.rows.last().map(|r| r[k])
     }
 
-    /// Write as CSV: a header `time,<output>,...` then one row per instant.
+    /// Write as CSV: a header `time [s],<output> [<unit>],...` (a dimensionless or
+    /// unknown output keeps its bare name, see [`csv`]), then one row per instant, each
+    /// value in the shortest form that reads back to the same `f64`.
     pub fn write_csv(&self, w: &mut dyn Write) -> std::io::Result<()> {
         let mut s = String::with_capacity(32 * (self.names.len() + 1) * (self.t.len() + 1));
-        s.push_str("time");
-        for n in &self.names {
+        s.push_str(&csv::header_field("time", "s"));
+        for (k, n) in self.names.iter().enumerate() {
             s.push(',');
-            s.push_str(n);
+            let unit = self.units.get(k).map(Unit::symbol).unwrap_or("");
+            s.push_str(&csv::header_field(n, unit));
         }
         s.push('\n');
         for (t, row) in self.t.iter().zip(&self.rows) {
@@ -243,6 +262,7 @@ fn finish(sys: &System, sol: crate::solve::Solution, opts: &SolverOptions) -> Si
     SimResult {
         warnings,
         names: sys.output_names().to_vec(),
+        units: sys.output_units().to_vec(),
         t: sol.t,
         rows,
         states: sol.x,

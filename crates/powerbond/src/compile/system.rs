@@ -142,6 +142,8 @@ pub struct System {
     rhs: Vec<E>,
     jac_pattern: Vec<(usize, usize)>,
     output_names: Vec<String>,
+    /// Unit of each output column (inferred by [`crate::sim::output_units`]).
+    output_units: Vec<crate::sim::Unit>,
     outputs: Vec<E>,
     roots: Vec<E>,
     time_event_exprs: Vec<E>,
@@ -335,6 +337,8 @@ pub(crate) fn build(
         });
     }
 
+    let output_units = crate::sim::output_units::output_units(model, &output_names, opts.energy);
+
     // ---- check: every right-hand side only uses states, time, parameters
     for (i, d) in derivs.iter().enumerate() {
         if pool.depends_on(*d, |v| matches!(v, Var::Unknown(_))) {
@@ -512,6 +516,7 @@ pub(crate) fn build(
         rhs: derivs,
         jac_pattern,
         output_names,
+        output_units,
         outputs,
         roots,
         time_event_exprs,
@@ -604,6 +609,12 @@ impl System {
     /// Output column names.
     pub fn output_names(&self) -> &[String] {
         &self.output_names
+    }
+
+    /// The unit of each output, parallel to [`System::output_names`] (see
+    /// [`crate::sim::output_units`]: inferred from the model, unknown rather than guessed).
+    pub fn output_units(&self) -> &[crate::sim::Unit] {
+        &self.output_units
     }
 
     /// Parameter names.
