@@ -902,83 +902,18 @@ struct Table {
     lines: Vec<usize>,
 }
 
-fn split_csv_line(line: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match c {
-            '"' if quoted && chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            '"' => quoted = !quoted,
-            ',' if !quoted => out.push(std::mem::take(&mut cur).trim().to_string()),
-            c => cur.push(c),
-        }
-    }
-    out.push(cur.trim().to_string());
-    out
-}
-
 fn read_table(path: &Path) -> Result<Table, Failure> {
     let bytes =
         std::fs::read(path).map_err(|e| bad_input(anyhow!("reading {}: {e}", path.display())))?;
     let text = std::str::from_utf8(&bytes)
         .map_err(|e| bad_input(anyhow!("{}: not UTF-8 text ({e})", path.display())))?;
-    let place = path.display().to_string();
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
-        .filter(|(_, l)| !l.trim().is_empty());
-    let (hline, header) = lines
-        .next()
-        .ok_or_else(|| bad_input(anyhow!("{place}: the file is empty")))?;
-    let names = split_csv_line(header.trim_start_matches('\u{feff}'));
-    if names.first().map(String::as_str) != Some("time") {
-        return Err(bad_input(anyhow!(
-            "{place}: line {hline}: the header must start with a 'time' column (a CSV written by powerbond simulate or run), found '{}'",
-            names.first().cloned().unwrap_or_default()
-        )));
-    }
-    if let Some(k) = names.iter().position(|n| n.is_empty()) {
-        return Err(bad_input(anyhow!(
-            "{place}: line {hline}: column {} of the header has no name",
-            k + 1
-        )));
-    }
-    let mut cols = vec![Vec::new(); names.len()];
-    let mut line_nos = Vec::new();
-    for (no, line) in lines {
-        let fields = split_csv_line(line);
-        if fields.len() != names.len() {
-            return Err(bad_input(anyhow!(
-                "{place}: line {no}: {} fields, but the header has {} ({})",
-                fields.len(),
-                names.len(),
-                names.join(",")
-            )));
-        }
-        for (k, f) in fields.iter().enumerate() {
-            let v: f64 = f.parse().map_err(|_| {
-                bad_input(anyhow!(
-                    "{place}: line {no}: column '{}': '{f}' is not a number",
-                    names[k]
-                ))
-            })?;
-            cols[k].push(v);
-        }
-        line_nos.push(no);
-    }
-    if line_nos.is_empty() {
-        return Err(bad_input(anyhow!("{place}: no data rows after the header")));
-    }
+    // one reader for both header forms (`time,x` and `time [s],x [m]`)
+    let t = powerbond::sim::read_csv(text)
+        .map_err(|e| bad_input(anyhow!("{}: {e}", path.display())))?;
     Ok(Table {
-        names,
-        cols,
-        lines: line_nos,
+        names: t.names,
+        cols: t.columns,
+        lines: t.lines,
     })
 }
 
@@ -1234,10 +1169,5 @@ mod tests {
         assert_eq!(parse_at("t=2 s"), Ok(At::Time(2.0)));
         assert!(parse_at("t=x").is_err());
         assert!(parse_at("soon").is_err());
-    }
-
-    #[test]
-    fn csv_split() {
-        assert_eq!(split_csv_line("a, b,\"c,d\""), vec!["a", "b", "c,d"]);
     }
 }

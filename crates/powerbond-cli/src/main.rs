@@ -7,8 +7,8 @@
 mod analysis_cmd;
 mod cli_docs;
 mod diagram;
-mod plot;
 mod progress;
+mod quick_plot;
 mod runner;
 mod sweep;
 
@@ -17,6 +17,7 @@ use clap::{Parser, Subcommand};
 use powerbond::compile::{compile, CompileOptions, System};
 use powerbond::graph::Model;
 use powerbond::solve::{Method, SolverOptions};
+use powerbond_plot as plot;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -103,6 +104,9 @@ enum Command {
     /// parallel: one row per run in sweep.csv (the varied values, the acceptance metrics
     /// with PASS/FAIL, the status) and plots of each metric against a parameter.
     Sweep(sweep::SweepArgs),
+    /// Plot columns of a CSV written by simulate or run against time, one panel per unit
+    /// (units from the header): a quick look without an experiment file.
+    Plot(quick_plot::PlotArgs),
     /// Join the tables of a sharded sweep (`sweep --shard I/N`) into one, sorted by run,
     /// checking they come from the same sweep and that no run is missing.
     Merge(sweep::MergeArgs),
@@ -165,6 +169,10 @@ struct SimArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Also draw every output against time, one panel per unit, into this .png or .svg
+    /// file.
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
 }
 
 /// An error with the exit code it deserves.
@@ -327,6 +335,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Man(a) => cli_docs::man(a)?,
         Command::Sweep(a) => sweep::sweep(a)?,
         Command::Merge(a) => sweep::merge(a)?,
+        Command::Plot(a) => quick_plot::csv(a)?,
     }
     Ok(())
 }
@@ -579,6 +588,10 @@ fn check_options(o: &SolverOptions, states: &[String]) -> Result<(), Failure> {
 }
 
 fn simulate(a: SimArgs) -> Result<(), Failure> {
+    let plot_format = match &a.plot {
+        Some(p) => Some(quick_plot::image_format(p, "--plot")?),
+        None => None,
+    };
     let model = load_with(&a.file, &a.set)?;
     let sys = compile_model(&model, a.energy)?;
     let sim = &model.sim;
@@ -628,6 +641,16 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
                 .with_context(|| format!("writing {}", p.display()))?;
         }
         None => result.write_csv(&mut std::io::stdout().lock())?,
+    }
+    if !a.quiet {
+        for (n, u) in result.names.iter().zip(&result.units) {
+            if u.is_unknown() {
+                eprintln!("note: the unit of output '{n}' is not known (no unit in the CSV header; docs/plotting.md)");
+            }
+        }
+    }
+    if let (Some(p), Some(f)) = (&a.plot, plot_format) {
+        quick_plot::simulation(&result, &model.name, p, f)?;
     }
     let solution = result;
     if a.stats {

@@ -86,31 +86,6 @@ pub struct Outcome {
     pub warnings: Vec<(String, powerbond::monitor::Warning)>,
 }
 
-fn unit_of(col: &str) -> &'static str {
-    match col {
-        "r" | "x" => "m",
-        "v" => "m/s",
-        c if c.starts_with("p_") => "Pa",
-        c if c.starts_with("q_") => "m^3/s",
-        "i_coil" => "A",
-        _ => "-",
-    }
-}
-
-fn label_of(col: &str) -> String {
-    let name = match col {
-        "r" => "reference r".to_string(),
-        "x" => "position x".to_string(),
-        "v" => "velocity v".to_string(),
-        c if c.starts_with("p_") => "pressure".to_string(),
-        c if c.starts_with("q_") => "flow".to_string(),
-        "x_v" => "spool x_v".to_string(),
-        "u" => "control u".to_string(),
-        c => c.to_string(),
-    };
-    format!("{name} ({})", unit_of(col))
-}
-
 /// Run a list of experiments.
 pub fn run_all(
     list: Vec<(Experiment, Box<dyn ModelSource>)>,
@@ -197,7 +172,7 @@ fn write_outputs(res: &ExperimentResult, opts: &RunOptions) -> anyhow::Result<()
         sim.write_csv(&mut f)
             .with_context(|| format!("writing {}", csv.display()))?;
         if opts.plots && !sim.t.is_empty() {
-            let fig = time_figure(res, sim);
+            let fig = time_figure(res, sim)?;
             draw(&fig, &opts.out, name)?;
         }
     }
@@ -232,60 +207,13 @@ fn draw(fig: &plot::Figure, dir: &Path, name: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn time_figure(res: &ExperimentResult, sim: &powerbond::sim::SimResult) -> plot::Figure {
-    let ex = &res.experiment;
-    let title = format!("{}: {}", ex.name, ex.description);
-    let col = |c: &Option<String>| c.as_ref().and_then(|c| sim.column(c));
-    let mut fig = match (&ex.plot.position, col(&ex.plot.position)) {
-        (Some(_), Some(pos)) => {
-            let reference = col(&ex.plot.reference);
-            let control = col(&ex.plot.control).unwrap_or_else(|| vec![0.0; pos.len()]);
-            plot::time_response(&title, &sim.t, reference.as_deref(), &pos, &control)
-        }
-        _ => plot::Figure::new(&title),
-    };
-    let specs: Vec<plot::PanelSpec> = ex
-        .plot
-        .panels
-        .iter()
-        .map(|cols| {
-            let first = cols.first().map(String::as_str).unwrap_or("");
-            // A panel of one signal has no legend: name it in the axis label.
-            let label = if cols.len() == 1 && !label_of(first).starts_with(first) {
-                format!("{first}: {}", label_of(first))
-            } else {
-                label_of(first)
-            };
-            (
-                label,
-                cols.iter()
-                    .filter_map(|c| sim.column(c).map(|v| (c.clone(), v)))
-                    .collect(),
-            )
-        })
-        .collect();
-    if !specs.is_empty() {
-        let extra = plot::multi(&title, &sim.t, specs);
-        fig.panels.extend(extra.panels);
-    }
-    if fig.panels.is_empty() {
-        let all: Vec<plot::PanelSpec> = sim
-            .names
-            .iter()
-            .map(|n| {
-                (
-                    label_of(n),
-                    vec![(n.clone(), sim.column(n).unwrap_or_default())],
-                )
-            })
-            .collect();
-        fig = plot::multi(&title, &sim.t, all);
-    }
-    let n = fig.panels.len() as u32;
-    if n > 2 {
-        fig.height = 450 * n;
-    }
-    fig
+/// The figure of a time experiment, as its `[plot]` section asks (docs/plotting.md).
+fn time_figure(
+    res: &ExperimentResult,
+    sim: &powerbond::sim::SimResult,
+) -> anyhow::Result<plot::Figure> {
+    plot::experiment_figure(&res.experiment, sim)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", res.experiment.file))
 }
 
 fn fmt_value(v: f64) -> String {

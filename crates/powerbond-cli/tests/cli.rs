@@ -45,27 +45,7 @@ struct Csv {
 }
 
 fn read_csv(path: &Path) -> Csv {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap_or_else(|| panic!("{}: empty CSV", path.display()))
-        .split(',')
-        .map(str::to_string)
-        .collect::<Vec<_>>();
-    let rows = lines
-        .map(|l| {
-            l.split(',')
-                .map(|x| {
-                    x.parse::<f64>()
-                        .unwrap_or_else(|_| panic!("{}: bad number '{x}'", path.display()))
-                })
-                .collect::<Vec<_>>()
-        })
-        .collect::<Vec<_>>();
-    for r in &rows {
-        assert_eq!(r.len(), header.len(), "{}: ragged row", path.display());
-    }
+    let (header, _, rows) = common::result_csv(path);
     Csv { header, rows }
 }
 
@@ -186,7 +166,8 @@ fn simulate_to_stdout() {
     assert_code(&o, 0, "simulate to stdout");
     let text = stdout(&o);
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines[0], "time,q,v,i");
+    // units from the model: a charge, the capacitor's voltage, the resistor's current
+    assert_eq!(lines[0], "time [s],q [C],v [V],i [A]");
     assert_eq!(lines.len(), 4, "{text}");
 }
 

@@ -17,19 +17,9 @@ fn text(o: &Output) -> (String, String) {
     )
 }
 
-/// Header and rows of a CSV of numbers.
+/// Header (names without units) and rows of a result CSV.
 fn csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let t = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
-    let mut l = t.lines();
-    let h = l
-        .next()
-        .expect("header")
-        .split(',')
-        .map(String::from)
-        .collect();
-    let r = l
-        .map(|x| x.split(',').map(|v| v.parse().expect("number")).collect())
-        .collect();
+    let (h, _, r) = common::result_csv(path);
     (h, r)
 }
 

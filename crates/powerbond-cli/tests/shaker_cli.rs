@@ -33,7 +33,7 @@ fn shaker_writes_every_scenario_and_a_passing_summary() {
     }
     let csv = std::fs::read_to_string(res.join("step.csv")).unwrap();
     assert!(
-        csv.starts_with("time,r,x,v,p_A,p_B,x_v,u"),
+        csv.starts_with("time [s],r [m],x [m],v [m/s],p_A [Pa],p_B [Pa],x_v,u,"),
         "{}",
         &csv[..80.min(csv.len())]
     );

@@ -155,7 +155,7 @@ fn damping_sweep_matches_the_textbook_overshoot() {
     // Trajectories: the run's outputs, settled at F/k.
     for k in 0..3 {
         let csv = std::fs::read_to_string(dir.join(format!("runs/run-{k}.csv"))).unwrap();
-        assert!(csv.starts_with("time,x,v,F\n"));
+        assert!(csv.starts_with("time [s],x [m],v [m/s],F [N]\n"));
         let last: Vec<f64> = csv
             .lines()
             .last()

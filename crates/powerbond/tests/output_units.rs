@@ -186,7 +186,10 @@ fn rotation_outputs_and_states_without_outputs() {
     let got = units_of(src, false);
     let by_name = |n: &str| got.iter().find(|(m, _)| m == n).map(|(_, u)| u.clone());
     assert_eq!(by_name("K.q"), Some(Unit::Dimensionless));
-    assert_eq!(by_name("In.p").map(|u| u.symbol().to_string()), Some("N m s".into()));
+    assert_eq!(
+        by_name("In.p").map(|u| u.symbol().to_string()),
+        Some("N m s".into())
+    );
     let with_outputs = format!(
         "{src}\n[outputs]\nomega = \"In.f\"\ntorque = \"K.e\"\nangle = \"K.q\"\npower = \"D.e * D.f\"\n"
     );

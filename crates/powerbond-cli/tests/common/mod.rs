@@ -80,3 +80,15 @@ pub fn temp_dir(name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).expect("creating a temp dir");
     d
 }
+
+/// A result CSV of `simulate` or `run` read with the library's reader (either header
+/// form): the column names without units (time first), their units (`""` for none) and
+/// the rows.
+pub fn result_csv(path: &Path) -> (Vec<String>, Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let t = powerbond::sim::read_csv(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let rows = (0..t.lines.len())
+        .map(|i| t.columns.iter().map(|c| c[i]).collect())
+        .collect();
+    (t.names, t.units, rows)
+}

@@ -215,7 +215,10 @@ fn fraction(v: f64) -> Option<(i32, i32)> {
     }
     (1..=12).find_map(|den| {
         let n = v * f64::from(den);
-        (n.round() - n).abs().lt(&1e-9).then_some((n.round() as i32, den))
+        (n.round() - n)
+            .abs()
+            .lt(&1e-9)
+            .then_some((n.round() as i32, den))
     })
 }
 
@@ -387,7 +390,13 @@ fn stored_dim(m: &Model, el: usize) -> Inf {
     let Some(e) = m.elements.get(el) else {
         return Inf::Unknown;
     };
-    let Some(dims) = e.domains.first().copied().flatten().and_then(|d| d.dimensions()) else {
+    let Some(dims) = e
+        .domains
+        .first()
+        .copied()
+        .flatten()
+        .and_then(|d| d.dimensions())
+    else {
         return Inf::Unknown;
     };
     match &e.kind {

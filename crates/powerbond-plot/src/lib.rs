@@ -1,4 +1,9 @@
-//! Figures of simulation results, written as PNG or SVG.
+//! Figures of powerbond results, written as PNG or SVG.
+//!
+//! The figures are generic: axis labels come from the signals' names and units (a
+//! result's [`units`](powerbond::sim::SimResult::units), a CSV header's `name [unit]`)
+//! and from an experiment's `[plot]` section ([`experiment_figure`], docs/plotting.md),
+//! never from what a column is called.
 //!
 //! A [`Figure`] is a stack of [`Panel`]s, each an x–y line plot of one or more
 //! [`Series`]. Rendering is pure Rust (`plotters` with its bitmap and SVG backends);
@@ -12,8 +17,15 @@
 //! cannot be drawn (no panels, an absurd image size, a range that overflows `f64`, an
 //! unwritable path) come back as a [`PlotError`].
 //!
-//! The builders [`time_response`], [`bode`] and [`multi`] make the standard figures and
-//! choose a unit prefix per axis with [`auto_scale`] (for example Pa → MPa, m → mm).
+//! The builders [`time_panels`] (every signal, one panel per unit), [`signal_panels`],
+//! [`tracking`], [`bode`] and [`sweep`] make the standard figures and choose a unit
+//! prefix per axis with [`auto_scale`] (for example Pa → MPa, m → mm).
+//!
+//! The renderer (planning the axes, ticks, legends, clipping and drawing) stays one
+//! file: its parts share the private plan types and read best in order.
+
+mod figures;
+pub use figures::{experiment_figure, quantity_name, signal_panels, time_panels, tracking, Signal};
 
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::Shift;
@@ -88,7 +100,6 @@ impl LineStyle {
         }
     }
     /// A dotted line in palette colour `color`.
-    #[allow(dead_code)] // part of the style API; no builder uses it yet
     pub fn dotted(color: usize) -> Self {
         LineStyle {
             dash: Dash::Dotted,
@@ -489,7 +500,7 @@ fn split_unit(label: &str) -> (&str, &str) {
 }
 
 /// `name (unit)`, or just `name` for an empty unit.
-fn join_unit(name: &str, unit: &str) -> String {
+pub(crate) fn join_unit(name: &str, unit: &str) -> String {
     if unit.is_empty() {
         name.to_string()
     } else {
@@ -1496,61 +1507,8 @@ fn legend_corner(pp: &PanelPlan, fw: f64, fh: f64) -> (usize, usize) {
 // Builders
 // ---------------------------------------------------------------------------------------
 
-/// A labelled series of values for [`multi`]: `(legend label, values)`.
-pub type NamedSeries = (String, Vec<f64>);
-/// One panel for [`multi`]: `(y label with unit, series)`.
-pub type PanelSpec = (String, Vec<NamedSeries>);
-
-fn scaled(v: &[f64], factor: f64) -> Vec<f64> {
+pub(crate) fn scaled(v: &[f64], factor: f64) -> Vec<f64> {
     v.iter().map(|x| x * factor).collect()
-}
-
-/// Time response of a position servo (paper figures 11 and 12): the top panel shows
-/// the reference (dashed, if given) and the piston position (solid) versus time, in m or,
-/// for small strokes, mm; the bottom panel shows the control signal u (-) versus time.
-/// Time is shown in s (ms for runs shorter than 0.1 s).
-pub fn time_response(
-    title: &str,
-    t: &[f64],
-    reference: Option<&[f64]>,
-    position: &[f64],
-    control: &[f64],
-) -> Figure {
-    let (tf, tu) = auto_scale("s", t);
-    let ts = scaled(t, tf);
-    let x_label = join_unit("time t", &tu);
-    let all: Vec<f64> = position
-        .iter()
-        .chain(reference.unwrap_or(&[]).iter())
-        .copied()
-        .collect();
-    let (pf, pu) = auto_scale("m", &all);
-    let mut top = Panel::new(x_label.clone(), join_unit("position x", &pu));
-    top.series.push(Series::new(
-        "piston position x",
-        ts.clone(),
-        scaled(position, pf),
-        LineStyle::solid(0),
-    ));
-    if let Some(r) = reference {
-        top.series.push(Series::new(
-            "reference r",
-            ts.clone(),
-            scaled(r, pf),
-            LineStyle::dashed(1),
-        ));
-    }
-    let mut bottom = Panel::new(x_label, "control signal u (-)");
-    bottom.series.push(Series::new(
-        "control signal u",
-        ts,
-        control.to_vec(),
-        LineStyle::solid(2),
-    ));
-    Figure {
-        panels: vec![top, bottom],
-        ..Figure::new(title)
-    }
 }
 
 /// Bode diagram (paper figure 5): magnitude (dB) over phase (deg) versus frequency (Hz)
@@ -1593,38 +1551,6 @@ pub fn bode(
     }
     Figure {
         panels: vec![mag, phase],
-        ..Figure::new(title)
-    }
-}
-
-/// Generic stacked time plots sharing the time axis: one panel per
-/// `(y label, [(series label, values)])`, values sampled at `t` (s). The unit in
-/// parentheses at the end of each y label is rescaled with [`auto_scale`]
-/// (`"pressure (Pa)"` with values near 1e7 becomes `"pressure (MPa)"`). Series in a panel
-/// get distinct colours and dash patterns ([`LineStyle::nth`]).
-pub fn multi(title: &str, t: &[f64], panels: Vec<PanelSpec>) -> Figure {
-    let (tf, tu) = auto_scale("s", t);
-    let ts = scaled(t, tf);
-    let x_label = join_unit("time t", &tu);
-    let panels = panels
-        .into_iter()
-        .map(|(y_label, series)| {
-            let (name, unit) = split_unit(&y_label);
-            let all: Vec<f64> = series.iter().flat_map(|(_, v)| v.iter().copied()).collect();
-            let (f, u) = auto_scale(unit, &all);
-            let mut p = Panel::new(x_label.clone(), join_unit(name, &u));
-            p.series = series
-                .into_iter()
-                .enumerate()
-                .map(|(i, (label, v))| {
-                    Series::new(label, ts.clone(), scaled(&v, f), LineStyle::nth(i))
-                })
-                .collect();
-            p
-        })
-        .collect();
-    Figure {
-        panels,
         ..Figure::new(title)
     }
 }
@@ -1744,7 +1670,7 @@ mod tests {
     }
 
     #[test]
-    fn time_response_png_and_svg() {
+    fn tracking_png_and_svg() {
         let t = linspace(0.0, 2.0, 2001);
         let r: Vec<f64> = t
             .iter()
@@ -1771,17 +1697,31 @@ mod tests {
                 }
             })
             .collect();
-        let fig = time_response("Position step response", &t, Some(&r), &x, &u);
-        let (png, svg) = write_both(&fig, "time_response");
-        assert_eq!(png_size(&png), (DEFAULT_WIDTH, DEFAULT_HEIGHT));
+        let sig = |name, unit, values| Signal { name, unit, values };
+        let fig = tracking(
+            "Position step response",
+            &t,
+            sig("x", "m", &x),
+            Some(sig("r", "m", &r)),
+            Some(sig("u", "", &u)),
+            true,
+        );
+        assert_eq!(fig.panels.len(), 3);
+        let (png, svg) = write_both(&fig, "tracking");
+        assert_eq!(png_size(&png), (DEFAULT_WIDTH, 1350));
         assert!(svg.starts_with("<svg"));
-        assert!(svg.contains(r#"width="1600""#) && svg.contains(r#"height="1000""#));
-        svg_has(&svg, "position x (mm)");
-        svg_has(&svg, "control signal u (-)");
+        assert!(svg.contains(r#"width="1600""#) && svg.contains(r#"height="1350""#));
+        // labels from the units: m is a position, rescaled to mm
+        svg_has(&svg, "position (mm)");
+        svg_has(&svg, "error r - x (mm)");
+        svg_has(&svg, "u");
         svg_has(&svg, "time t (s)");
-        svg_has(&svg, "piston position x");
-        svg_has(&svg, "reference r");
         svg_has(&svg, "Position step response");
+        // the error panel is reference - response, in the response's scale
+        let e = &fig.panels[1].series[0];
+        for k in [0, 500, 1000, 2000] {
+            assert!((e.y[k] - (r[k] - x[k]) * 1e3).abs() < 1e-9, "{k}");
+        }
     }
 
     #[test]
@@ -1820,26 +1760,31 @@ mod tests {
     }
 
     #[test]
-    fn multi_png_and_svg() {
+    fn time_panels_group_by_unit() {
         let t = linspace(0.0, 0.05, 501);
         let p1: Vec<f64> = t.iter().map(|&t| 1e7 + 5e6 * (t * 300.0).sin()).collect();
         let p2: Vec<f64> = t.iter().map(|&t| 8e6 - 3e6 * (t * 300.0).cos()).collect();
         let q: Vec<f64> = t.iter().map(|&t| 1e-4 * (t * 200.0).sin()).collect();
-        let fig = multi(
+        let v: Vec<f64> = t.iter().map(|&t| 0.03 * t).collect();
+        let sig = |name, unit, values| Signal { name, unit, values };
+        let fig = time_panels(
             "Chamber pressures",
             &t,
-            vec![
-                (
-                    "pressure (Pa)".to_string(),
-                    vec![("p_A".to_string(), p1), ("p_B".to_string(), p2)],
-                ),
-                ("flow Q (m^3/s)".to_string(), vec![("Q_A".to_string(), q)]),
+            &[
+                sig("p_A", "Pa", &p1),
+                sig("Q_A", "m^3/s", &q),
+                sig("p_B", "Pa", &p2),
+                // a column called x that is a voltage
+                sig("x", "V", &v),
             ],
         );
-        let (png, svg) = write_both(&fig, "multi");
-        assert_eq!(png_size(&png), (1600, 1000));
+        assert_eq!(fig.panels.len(), 3);
+        assert_eq!(fig.panels[0].series.len(), 2);
+        let (png, svg) = write_both(&fig, "time_panels");
+        assert_eq!(png_size(&png), (1600, 1350));
         svg_has(&svg, "pressure (MPa)");
-        svg_has(&svg, "flow Q (L/min)");
+        svg_has(&svg, "flow Q_A (L/min)");
+        svg_has(&svg, "voltage x (mV)");
         svg_has(&svg, "time t (ms)");
         svg_has(&svg, "p_A");
         svg_has(&svg, "p_B");
@@ -1848,57 +1793,55 @@ mod tests {
     #[test]
     fn odd_data_never_panics() {
         let nan = f64::NAN;
+        let sig = |name, unit, values| Signal { name, unit, values };
+        let c = vec![1e5; 3];
+        let z = vec![0.0; 3];
         let cases: Vec<(&str, Figure)> = vec![
-            ("empty", time_response("empty", &[], None, &[], &[])),
+            (
+                "empty",
+                tracking("empty", &[], sig("x", "m", &[]), None, None, false),
+            ),
             (
                 "nan",
-                time_response(
+                tracking(
                     "nan",
                     &[0.0, 1.0, 2.0, 3.0, 4.0],
-                    Some(&[nan, nan, nan, nan, nan]),
-                    &[0.0, nan, 1.0, 2.0, nan],
-                    &[nan, nan, nan, nan, nan],
+                    sig("x", "m", &[0.0, nan, 1.0, 2.0, nan]),
+                    Some(sig("r", "m", &[nan, nan, nan, nan, nan])),
+                    Some(sig("u", "", &[nan, nan, nan, nan, nan])),
+                    true,
                 ),
             ),
             (
                 "constant",
-                multi(
+                time_panels(
                     "constant",
                     &[0.0, 1.0, 2.0],
-                    vec![
-                        ("p (Pa)".into(), vec![("c".into(), vec![1e5; 3])]),
-                        ("z (-)".into(), vec![("z".into(), vec![0.0; 3])]),
-                    ],
+                    &[sig("c", "Pa", &c), sig("z", "", &z)],
                 ),
             ),
             (
                 "huge",
-                multi(
+                time_panels(
                     "huge",
                     &[0.0, 1.0, 2.0],
-                    vec![(
-                        "e (J)".into(),
-                        vec![("e".into(), vec![-1e300, 1e300, 1e307])],
-                    )],
+                    &[sig("e", "J", &[-1e300, 1e300, 1e307])],
                 ),
             ),
             (
                 "tiny",
-                multi(
+                time_panels(
                     "tiny",
                     &[0.0, 1e-12, 2e-12],
-                    vec![(
-                        "y (-)".into(),
-                        vec![("y".into(), vec![1e-300, 3e-300, 2e-300])],
-                    )],
+                    &[sig("y", "", &[1e-300, 3e-300, 2e-300])],
                 ),
             ),
             (
                 "mismatched",
-                multi(
+                time_panels(
                     "mismatched",
                     &[0.0, 1.0, 2.0, 3.0],
-                    vec![("y (-)".into(), vec![("y".into(), vec![1.0, 2.0])])],
+                    &[sig("y", "kg m^-5", &[1.0, 2.0])],
                 ),
             ),
             (
@@ -1915,7 +1858,7 @@ mod tests {
         ];
         for (name, fig) in cases {
             let png = render_png(&fig).unwrap_or_else(|e| panic!("{name}: {e}"));
-            assert_eq!(png_size(&png), (1600, 1000), "{name}");
+            assert_eq!(png_size(&png), (1600, fig.height), "{name}");
             let svg = render_svg(&fig).unwrap_or_else(|e| panic!("{name}: {e}"));
             assert!(svg.contains("</svg>"), "{name}");
         }
@@ -1936,7 +1879,7 @@ mod tests {
             render_svg(&Figure::new("none")),
             Err(PlotError::NoPanels)
         ));
-        let mut tiny = time_response("t", &[0.0, 1.0], None, &[0.0, 1.0], &[0.0, 1.0]);
+        let mut tiny = fig_ok();
         tiny.width = 10;
         assert!(matches!(render_png(&tiny), Err(PlotError::BadSize { .. })));
         let err = write_png(&fig_ok(), Path::new("/nonexistent-dir/x.png")).unwrap_err();
@@ -1944,7 +1887,12 @@ mod tests {
     }
 
     fn fig_ok() -> Figure {
-        time_response("t", &[0.0, 1.0], None, &[0.0, 1.0], &[0.0, 1.0])
+        let s = Signal {
+            name: "x",
+            unit: "m",
+            values: &[0.0, 1.0],
+        };
+        time_panels("t", &[0.0, 1.0], &[s])
     }
 
     #[test]
