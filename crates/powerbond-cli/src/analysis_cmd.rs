@@ -149,7 +149,8 @@ pub struct BodeArgs {
 
 #[derive(clap::Args)]
 pub struct MetricsArgs {
-    /// CSV written by `powerbond simulate` or `powerbond run` (header `time,...`).
+    /// CSV written by `powerbond simulate` or `powerbond run` (header `time [s],x [m],...`
+    /// or the older `time,x,...`).
     pub file: PathBuf,
     /// The column to analyse.
     #[arg(long, value_name = "COLUMN")]
