@@ -184,6 +184,7 @@ pub fn run_with_progress(
                 }
                 let full = sim.clone();
                 sim.names = ex.columns.clone();
+                sim.units = idx.iter().map(|&k| full.units[k].clone()).collect();
                 sim.rows = full
                     .rows
                     .iter()
