@@ -592,13 +592,13 @@ fn mode_line(m: &Mode) -> String {
     if m.natural_frequency_rad_s == 0.0 {
         return format!("{p} rad/s: an integrator (pole at the origin)");
     }
-    let tau = if m.time_constant_s.is_finite() {
+    let tau = if m.time_constant_s.is_finite() && !m.on_imaginary_axis() {
         format!("time constant {} s", fmt_num(m.time_constant_s))
     } else {
         "no decay (on the imaginary axis)".to_string()
     };
     let kind = if m.oscillatory { "pair" } else { "real" };
-    let unstable = if m.pole.re > 0.0 { ", UNSTABLE" } else { "" };
+    let unstable = if m.is_unstable() { ", UNSTABLE" } else { "" };
     format!(
         "{p} rad/s ({kind}): natural frequency {} rad/s ({} Hz), damping ratio {}, {tau}{unstable}",
         fmt_num(m.natural_frequency_rad_s),

@@ -27,6 +27,12 @@ impl OdeSystem for System {
     fn time_events(&self, t0: f64, t_end: f64) -> Vec<f64> {
         System::time_events(self, t0, t_end)
     }
+    fn explain_non_finite(&self, t: f64, x: &[f64], index: usize) -> Option<String> {
+        System::explain_non_finite(self, t, x, index)
+    }
+    fn state_name(&self, index: usize) -> Option<String> {
+        self.state_names().get(index).cloned()
+    }
 }
 
 /// The outputs of a run at its output instants.
@@ -198,6 +204,12 @@ impl OdeSystem for Watched<'_> {
     fn time_events(&self, t0: f64, t_end: f64) -> Vec<f64> {
         System::time_events(self.sys, t0, t_end)
     }
+    fn explain_non_finite(&self, t: f64, x: &[f64], index: usize) -> Option<String> {
+        System::explain_non_finite(self.sys, t, x, index)
+    }
+    fn state_name(&self, index: usize) -> Option<String> {
+        self.sys.state_names().get(index).cloned()
+    }
 }
 
 /// Like [`simulate_from`], calling `hook` with the time reached every few dozen
@@ -239,7 +251,21 @@ fn finish(sys: &System, sol: crate::solve::Solution, opts: &SolverOptions) -> Si
         (Some(_), Some((t, msg))) => Some(SolveError::Integrator { t, msg }),
         (e, _) => e,
     };
-    let warnings = crate::monitor::evaluate(sys, &sol.t, &sol.x, &rows, opts);
+    let mut warnings = crate::monitor::evaluate(sys, &sol.t, &sol.x, &rows, opts);
+    // initial values of eliminated storage that the model gives but cannot be used
+    for m in sys.initial_mismatches() {
+        warnings.push(crate::monitor::Warning {
+            name: "initial_value".into(),
+            message: m.to_string(),
+            first_t: opts.t0,
+            last_t: opts.t0,
+            count: 1,
+            of: sol.t.len(),
+            extreme: m.given,
+            limit: m.used,
+            symbol: "!=",
+        });
+    }
     SimResult {
         warnings,
         names: sys.output_names().to_vec(),

@@ -578,6 +578,25 @@ pub struct Mode {
     pub time_constant_s: f64,
 }
 
+impl Mode {
+    /// A pole whose real part is within this fraction of its modulus counts as on the
+    /// imaginary axis (round-off of the eigenvalue iteration: a lossless LC pair at
+    /// |p| = 2e4 rad/s comes out with Re p = 2.8e-14).
+    pub const ROUND_OFF: f64 = 1e-9;
+
+    /// True when the mode grows: `Re p > ROUND_OFF * |p|` (a scaled test, so that a
+    /// lossless pole with a real part of round-off size is not called unstable).
+    pub fn is_unstable(&self) -> bool {
+        self.pole.re > Self::ROUND_OFF * self.pole.norm()
+    }
+
+    /// True when `|Re p| <= ROUND_OFF * |p|`: neither growing nor decaying (lossless);
+    /// its time constant is then round-off, not a property of the model.
+    pub fn on_imaginary_axis(&self) -> bool {
+        self.pole.re.abs() <= Self::ROUND_OFF * self.pole.norm()
+    }
+}
+
 /// The modes of `lm`: one per real pole and one per complex-conjugate pair, in the order of
 /// [`poles`]. A pole counts as real when |Im p| <= 1e-10 |p|.
 pub fn modes(lm: &LinearModel) -> Result<Vec<Mode>, AnalysisError> {

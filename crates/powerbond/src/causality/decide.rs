@@ -12,7 +12,7 @@
 use super::engine::{Engine, Mark, Origin};
 use super::{
     against_pref, r_causality, rc_text, CausalBond, CausalNode, CausalityError, EffortSetter,
-    NodeKind, RPreference,
+    NodeKind, RCausality, RPreference,
 };
 
 /// A free choice to be made.
@@ -211,11 +211,16 @@ fn preferred_order(
             match nodes[v].r_preference {
                 RPreference::SetsEffort => [effort, flow],
                 RPreference::SetsFlow => [flow, effort],
-                RPreference::None => match (eng.try_cost(b, flow, v), eng.try_cost(b, effort, v)) {
-                    (Some(cf), Some(ce)) if ce < cf => [effort, flow],
-                    (None, Some(_)) => [effort, flow],
-                    _ => [flow, effort],
-                },
+                pref @ (RPreference::None | RPreference::Regular(_)) => {
+                    let tie_effort = pref == RPreference::Regular(RCausality::SetsEffort);
+                    match (eng.try_cost(b, flow, v), eng.try_cost(b, effort, v)) {
+                        (Some(cf), Some(ce)) if ce < cf || (ce == cf && tie_effort) => {
+                            [effort, flow]
+                        }
+                        (None, Some(_)) => [effort, flow],
+                        _ => [flow, effort],
+                    }
+                }
             }
         }
         Item::Bond(_) => [EffortSetter::From, EffortSetter::To],
@@ -276,6 +281,12 @@ fn decision_line(
             let pref = nodes[v].r_preference;
             let how = if pref == RPreference::None {
                 "free choice, no preference"
+            } else if let RPreference::Regular(r) = pref {
+                if r == rc {
+                    "free choice, the form that stays regular"
+                } else {
+                    "free choice, the other form would stay regular"
+                }
             } else if against_pref(pref, rc) {
                 "free choice, against its preference"
             } else {

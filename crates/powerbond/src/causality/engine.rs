@@ -219,7 +219,7 @@ impl<'a> Engine<'a> {
             }
             let w_sets = bond.effort_setter_node(s) == w;
             match self.nodes[w].r_preference {
-                RPreference::None => false,
+                RPreference::None | RPreference::Regular(_) => false,
                 RPreference::SetsEffort => !w_sets,
                 RPreference::SetsFlow => w_sets,
             }

@@ -146,6 +146,13 @@ pub enum RPreference {
     SetsEffort,
     /// The law is `f = g(effort)`: the R would rather receive the effort and set the flow.
     SetsFlow,
+    /// Both forms of the law are explicit (a linear resistor), but only one stays regular
+    /// over the run: [`RCausality::SetsEffort`] (`e = R f`) when `R` can reach 0,
+    /// [`RCausality::SetsFlow`] (`f = e / R`) when it can grow without bound. Step 3 treats
+    /// it like `None` (the fewest other R forced against their preference), and a tie
+    /// goes to this causality instead of "R sets flow". An R that ends in the other form
+    /// is not "against its preference" (its law need not be inverted).
+    Regular(RCausality),
 }
 
 /// The causality an R element ended up with.

@@ -11,6 +11,7 @@
 //! combined parameter (m1 + m2, J1 + r^2 J2, C1 + C2, L + K^2 C).
 
 mod newton;
+mod regular;
 mod resolve;
 mod system;
 
@@ -72,6 +73,16 @@ pub enum CompileError {
         /// The value.
         value: f64,
     },
+    /// A linear resistor whose resistance is zero (or subnormal) at the parameter values
+    /// but whose causality the graph forces into the conductance form `f = e / R`: no
+    /// causal assignment keeps it regular.
+    #[error("resistor '{element}' has R = {value:e}, but the bond graph forces it to set the flow (f = e / R), which divides by zero; no regular causality exists: give it a non-zero resistance or connect it where it can set the effort (e = R f)")]
+    ZeroResistance {
+        /// Element name.
+        element: String,
+        /// Its resistance at the parameter values.
+        value: f64,
+    },
     /// An internal inconsistency (a bug): please report it.
     #[error("internal error: {0}")]
     Internal(String),
@@ -115,6 +126,7 @@ impl CompileError {
                 let el = state.rsplit_once('.').map_or(state.as_str(), |(e, _)| e);
                 vec![el.to_string(), state.clone()]
             }
+            CompileError::ZeroResistance { element, .. } => vec![element.clone()],
             CompileError::UnknownInput { .. } | CompileError::Internal(_) => vec![],
         }
     }
@@ -139,6 +151,7 @@ pub struct CompileOptions {
 /// Compile a model into a [`System`].
 pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileError> {
     let mut pool = model.pool.clone();
+    let param_values: Vec<f64> = model.params.iter().map(|p| p.value).collect();
     // ---- causality
     let nodes: Vec<CausalNode> = model
         .elements
@@ -159,6 +172,9 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
             r_preference: match &e.kind {
                 ElementKind::R(RLaw::EffortOfFlow(_)) => RPreference::SetsEffort,
                 ElementKind::R(RLaw::FlowOfEffort(_)) => RPreference::SetsFlow,
+                ElementKind::R(RLaw::Linear(r)) => {
+                    regular::linear_r_preference(&pool, *r, &param_values)
+                }
                 _ => RPreference::None,
             },
         })
@@ -189,6 +205,7 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
     let usym = |pool: &mut Pool, s: SymId| pool.var(Var::Unknown(s));
 
     let bond_lists = model.bond_lists();
+    let mut owner: Vec<Option<usize>> = vec![None; n_sym];
     for (el, e) in model.elements.iter().enumerate() {
         let bl = &bond_lists[el];
         match &e.kind {
@@ -300,6 +317,15 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                 match (law, r_sets_effort) {
                     (RLaw::Linear(r), true) => defs[bond.e as usize] = Some(pool.mul(*r, f_local)),
                     (RLaw::Linear(r), false) => {
+                        if !pool.depends_on(*r, |v| !matches!(v, Var::Param(_))) {
+                            let value = regular::value_at_params(&pool, *r, &param_values);
+                            if value.is_finite() && value.abs() < f64::MIN_POSITIVE {
+                                return Err(CompileError::ZeroResistance {
+                                    element: e.name.clone(),
+                                    value,
+                                });
+                            }
+                        }
                         let fl = pool.div(e_b, *r);
                         defs[bond.f as usize] = Some(pool.mul(sign, fl));
                     }
@@ -420,6 +446,15 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                 defs[target as usize] = Some(v);
             }
         }
+        // every symbol defined by this element's law is owned by it (for messages)
+        for (k, d) in defs.iter().enumerate() {
+            if d.is_some() && owner[k].is_none() {
+                owner[k] = Some(el);
+            }
+        }
+        for du in deriv_unknowns.iter().filter(|d| d.element == el) {
+            owner[du.sym as usize].get_or_insert(el);
+        }
     }
     // Signals and block states.
     for s in &model.signals {
@@ -503,12 +538,181 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
         }
     }
 
+    let defs_copy = defs.clone();
     let mut res = resolve::Resolver::new(model, &mut pool, defs, &deriv_unknowns);
     res.run()?;
     let resolved = res.finish(&states, &deriv_unknowns)?;
+    let mismatches = eliminated_initials(
+        model,
+        &pool,
+        &states,
+        &resolved.sym,
+        &deriv_unknowns,
+        &param_values,
+    );
+    let diag = diagnostics(model, &mut pool, &states, &resolved.sym, &defs_copy, &owner);
     let mut sys = system::build(model, pool, &caus, states, resolved, &deriv_unknowns, opts)?;
     sys.input_vars = input_vars;
+    sys.diag = diag;
+    sys.initial_mismatches = mismatches;
     Ok(sys)
+}
+
+/// An element in derivative causality has no state: its stored quantity follows from the
+/// integral states. When the file gives it an initial value, that value must agree with
+/// the one the initial states imply (to 1e-9 relative); every disagreement is returned
+/// (and reported as a warning by the simulation), else the file's value would be dropped
+/// without a word.
+fn eliminated_initials(
+    model: &Model,
+    pool: &Pool,
+    states: &[StateDef],
+    sym: &[E],
+    deriv: &[DerivUnknown],
+    params: &[f64],
+) -> Vec<InitialMismatch> {
+    let mut out = Vec::new();
+    if deriv.is_empty() {
+        return out;
+    }
+    let x0: Vec<f64> = states
+        .iter()
+        .map(|s| regular::value_at_params(pool, s.initial, params))
+        .collect();
+    let t0 = model.sim.t_start;
+    for d in deriv {
+        let e = &model.elements[d.element];
+        let (Some(init), Some(stored)) = (e.initial, e.stored) else {
+            continue;
+        };
+        let given = regular::value_at_params(pool, init, params);
+        let Some(&expr) = sym.get(stored as usize) else {
+            continue;
+        };
+        let used = pool.eval(expr, &|v| match v {
+            Var::Time => t0,
+            Var::State(i) => x0.get(i as usize).copied().unwrap_or(f64::NAN),
+            Var::Param(i) => params.get(i as usize).copied().unwrap_or(f64::NAN),
+            Var::Input(_) => 0.0,
+            Var::Unknown(_) | Var::Loop(_) => f64::NAN,
+        });
+        if !(given.is_finite() && used.is_finite()) {
+            continue;
+        }
+        let scale = given.abs().max(used.abs());
+        if (given - used).abs() > 1e-9 * scale {
+            let mut partners: Vec<String> = pool
+                .state_deps(expr)
+                .into_iter()
+                .filter_map(|i| states.get(i as usize).map(|s| s.name.clone()))
+                .collect();
+            partners.sort();
+            let partners = if partners.is_empty() {
+                "the sources".to_string()
+            } else {
+                partners.join(", ")
+            };
+            out.push(InitialMismatch {
+                element: e.name.clone(),
+                quantity: model.symbols[stored as usize].name.clone(),
+                given,
+                used,
+                partners,
+            });
+        }
+    }
+    out
+}
+
+/// An element in derivative causality whose initial value, given in the model, differs
+/// from the value its integral partners' initial states imply. It has no state of its
+/// own, so the given value cannot be used: [`System::initial_mismatches`] lists these,
+/// and a simulation reports each as a warning (`initial_value`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InitialMismatch {
+    /// Element name.
+    pub element: String,
+    /// Its stored quantity (`C2.q`, `M2.p`).
+    pub quantity: String,
+    /// The initial value given (its q or p, SI units).
+    pub given: f64,
+    /// The value used: implied by the initial states of `partners`.
+    pub used: f64,
+    /// The states (or "the sources") that imply it.
+    pub partners: String,
+}
+
+impl std::fmt::Display for InitialMismatch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "element '{}' is in derivative causality (no state of its own): the model gives {} = {} initially, but the initial states of {} imply {} = {}, which is used (give the consistent value or leave it out)",
+            self.element,
+            self.quantity,
+            crate::solve::fmt_time(self.given),
+            self.partners,
+            self.quantity,
+            crate::solve::fmt_time(self.used)
+        )
+    }
+}
+
+/// What [`System::explain_non_finite`] needs of every symbol: its resolved value, the
+/// element (or block) whose law defines it and that law's direct inputs.
+fn diagnostics(
+    model: &Model,
+    pool: &mut Pool,
+    states: &[StateDef],
+    sym: &[E],
+    defs: &[Option<E>],
+    owner: &[Option<usize>],
+) -> Vec<system::DiagSym> {
+    let mut out = Vec::with_capacity(sym.len());
+    for (k, &value) in sym.iter().enumerate() {
+        let s = &model.symbols[k];
+        let owner_name = match (owner.get(k).copied().flatten(), &s.kind) {
+            (Some(el), _) => format!("element '{}'", model.elements[el].name),
+            (None, SymbolKind::Signal(b)) => format!(
+                "signal block '{}'",
+                model
+                    .signals
+                    .get(*b)
+                    .map_or(s.name.as_str(), |x| x.block.as_str())
+            ),
+            (None, _) => format!("'{}'", s.name),
+        };
+        let mut inputs = Vec::new();
+        let mut params = Vec::new();
+        let def = defs.get(k).copied().flatten();
+        if let Some(d) = def {
+            for v in pool.vars_of(&[d]) {
+                match v {
+                    Var::Unknown(j) if j as usize != k => {
+                        if let Some(&e) = sym.get(j as usize) {
+                            inputs.push((model.symbols[j as usize].name.clone(), e));
+                        }
+                    }
+                    Var::State(i) => {
+                        if let Some(st) = states.get(i as usize) {
+                            inputs.push((st.name.clone(), pool.var(v)));
+                        }
+                    }
+                    Var::Time => inputs.push(("t".into(), pool.var(v))),
+                    Var::Param(i) => params.push(i),
+                    _ => {}
+                }
+            }
+        }
+        out.push(system::DiagSym {
+            name: s.name.clone(),
+            owner: owner_name,
+            value,
+            inputs,
+            params,
+            eliminated: def.is_none(),
+        });
+    }
+    out
 }
 
 /// An implicit definition: the symbol is an unknown of a 1x1 loop with this residual.

@@ -225,8 +225,9 @@ impl LoopSolver {
             self.failure = Some((
                 t,
                 format!(
-                    "the nonlinear algebraic loop through {} did not converge at t = {t} s: {worst}",
-                    self.elements.join(", ")
+                    "the nonlinear algebraic loop through {} did not converge at t = {} s: {worst}",
+                    self.elements.join(", "),
+                    crate::solve::fmt_time(t)
                 ),
             ));
             Err(NoConvergence)

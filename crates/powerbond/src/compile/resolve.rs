@@ -165,7 +165,7 @@ impl<'a> Resolver<'a> {
         elements.dedup();
         let names: Vec<String> = tears.iter().map(|&z| self.name(z)).collect();
         let mut newton = false;
-        let sol = match solve_linear(self.pool, &residuals, &unknowns, self.model) {
+        let sol = match solve_linear(self.pool, &residuals, &unknowns, self.model, None) {
             Ok(sol) => sol,
             Err(LinErr::Nonlinear) => {
                 // Left to Newton at run time: the tears become loop unknowns.
@@ -261,17 +261,24 @@ impl<'a> Resolver<'a> {
                     let t = self.pool.mul(p, derivs[j as usize]);
                     dg = self.pool.add(dg, t);
                 }
+                // Scaled residual: u / (sign * param) - dg/dt = 0. In the element's own
+                // conjugate variable w = sign * u this row is w / param - dg/dt, and the
+                // matrix of the rows in w is diag(1 / param) + S^T H S for a
+                // power-conserving junction structure S and the (positive definite) Hessian
+                // H of the integral storage: symmetric positive definite at every state.
                 let c = self.pool.c(d.out_sign);
                 let cp = self.pool.mul(c, d.param);
-                let rhs = self.pool.mul(cp, dg);
                 let u = self.pool.var(Var::Unknown(d.sym));
-                residuals.push(self.pool.sub(u, rhs));
+                let w = self.pool.div(u, cp);
+                residuals.push(self.pool.sub(w, dg));
             }
+            let signs: Vec<f64> = deriv.iter().map(|d| d.out_sign).collect();
             let names: Vec<String> = deriv
                 .iter()
                 .map(|d| self.model.elements[d.element].name.clone())
                 .collect();
-            let sol = solve_linear(self.pool, &residuals, &unknowns, self.model).map_err(|e| {
+            let sol = solve_linear(self.pool, &residuals, &unknowns, self.model, Some(&signs))
+                .map_err(|e| {
                 match e {
                     LinErr::Nonlinear => CompileError::DerivativeNonlinear {
                         element: names.join(", "),
@@ -327,12 +334,22 @@ enum LinErr {
 }
 
 /// Solve residuals r(z) = 0 that are linear in the unknowns z, symbolically (Gaussian
-/// elimination; pivots chosen by magnitude at a sample point of the parameters).
+/// elimination).
+///
+/// Pivots: with `col_signs` given (the rows of eliminated storage, see
+/// [`Resolver::finish`]), the matrix `M = dr/dz diag(col_signs)` is tested for symmetry and
+/// positive definiteness at several sample points; when it passes, the elimination takes
+/// the diagonal pivots in order, which are then Schur complements of a symmetric positive
+/// definite matrix and positive wherever the physical mass (or capacitance) matrix is
+/// regular, at every state, angle and parameter value (a pivot chosen by its magnitude
+/// at one sample can vanish elsewhere, e.g. `L^2 m sin(th) cos(th)` at `th = 0`).
+/// Otherwise pivots are chosen by magnitude at a sample point of the parameters.
 fn solve_linear(
     pool: &mut Pool,
     residuals: &[E],
     unknowns: &[u32],
     model: &Model,
+    col_signs: Option<&[f64]>,
 ) -> Result<Vec<E>, LinErr> {
     let m = unknowns.len();
     let is_u = |v: Var| matches!(v, Var::Unknown(k) if unknowns.contains(&k));
@@ -362,12 +379,16 @@ fn solve_linear(
         .iter()
         .map(|row| row.iter().map(|&e| sample(pool, e)).collect())
         .collect();
+    let diagonal = col_signs.is_some_and(|c| spd_at_samples(pool, &a, c, &params));
     let mut perm: Vec<usize> = (0..m).collect();
     for k in 0..m {
         // pivot
         let mut best = k;
         let mut bv = -1.0;
         for i in k..m {
+            if diagonal && i > k {
+                break;
+            }
             let v = an[i][k].abs();
             let structural = !pool.is_const(a[i][k], 0.0);
             if structural && v.is_finite() && v > bv {
@@ -408,6 +429,68 @@ fn solve_linear(
         z[k] = pool.div(acc, a[k][k]);
     }
     Ok(z)
+}
+
+/// A value in [-2, 2) for variable `v` at sample `k` (deterministic, distinct per variable).
+fn sample_value(v: Var, k: usize) -> f64 {
+    let id: u64 = match v {
+        Var::Time => 1,
+        Var::State(i) => 2 + 5 * i as u64,
+        Var::Param(i) => 3 + 5 * i as u64,
+        Var::Unknown(i) => 4 + 5 * i as u64,
+        Var::Input(i) => 5 + 5 * i as u64,
+        Var::Loop(i) => 6 + 5 * i as u64,
+    };
+    let h = (id.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (k as u64 + 1).wrapping_mul(0xC2B2_AE3D_27D4_EB4F))
+    .wrapping_mul(0xFF51_AFD7_ED55_8CCD);
+    (h >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
+}
+
+/// Is `a diag(signs)` symmetric positive definite at the parameter values and at a few
+/// sample points of the other variables (states, time, loop unknowns)? Cholesky on each
+/// sample; symmetry to 1e-9 of the diagonal scale.
+fn spd_at_samples(pool: &Pool, a: &[Vec<E>], signs: &[f64], params: &[f64]) -> bool {
+    let m = a.len();
+    if signs.len() != m {
+        return false;
+    }
+    for k in 0..4 {
+        let val = |e: E| {
+            pool.eval(e, &|v| match v {
+                Var::Param(i) => params.get(i as usize).copied().unwrap_or(1.0),
+                other => sample_value(other, k),
+            })
+        };
+        let mut mm: Vec<Vec<f64>> = (0..m)
+            .map(|i| (0..m).map(|j| val(a[i][j]) * signs[j]).collect())
+            .collect();
+        for i in 0..m {
+            for j in 0..i {
+                let scale = (mm[i][i].abs() * mm[j][j].abs()).sqrt();
+                let d = (mm[i][j] - mm[j][i]).abs();
+                // (NaN fails too)
+                if d.is_nan() || d > 1e-9 * scale {
+                    return false;
+                }
+            }
+        }
+        // Cholesky (lower), in place.
+        for j in 0..m {
+            let djj = mm[j][j] - mm[j][..j].iter().map(|v| v * v).sum::<f64>();
+            if djj.is_nan() || djj <= 0.0 || !djj.is_finite() {
+                return false;
+            }
+            let l = djj.sqrt();
+            mm[j][j] = l;
+            let row_j: Vec<f64> = mm[j][..j].to_vec();
+            for row in mm.iter_mut().skip(j + 1) {
+                let s = row[j] - row[..j].iter().zip(&row_j).map(|(a, b)| a * b).sum::<f64>();
+                row[j] = s / l;
+            }
+        }
+    }
+    true
 }
 
 /// Strongly connected components (iterative Tarjan), dependencies first.

@@ -157,6 +157,29 @@ pub struct System {
     /// Guard rails (see [`crate::monitor`]); their quantity and limit pairs are the
     /// `monitors` tape.
     monitors: Vec<crate::monitor::MonitorInfo>,
+    /// Every symbol's value and its law's inputs, for [`System::explain_non_finite`].
+    pub(crate) diag: Vec<DiagSym>,
+    /// Eliminated storage whose given initial value is not the one used.
+    pub(crate) initial_mismatches: Vec<super::InitialMismatch>,
+}
+
+/// One symbol of the model for failure reports: its resolved value, the element or block
+/// whose law defines it, and that law's direct inputs.
+#[derive(Clone, Debug)]
+pub(crate) struct DiagSym {
+    /// Symbol name (`R1.f`, `C1.q`, a signal's name).
+    pub name: String,
+    /// `element 'R1'`, `signal block 'u'`.
+    pub owner: String,
+    /// Its value in states, time and parameters.
+    pub value: E,
+    /// The law's inputs: names and values.
+    pub inputs: Vec<(String, E)>,
+    /// Parameters the law uses.
+    pub params: Vec<u32>,
+    /// Eliminated (derivative causality): its value comes from the solve of the
+    /// eliminated storage.
+    pub eliminated: bool,
 }
 
 impl std::fmt::Debug for System {
@@ -533,6 +556,8 @@ pub(crate) fn build(
             t
         }),
         input_vars: Vec::new(),
+        diag: Vec::new(),
+        initial_mismatches: Vec::new(),
         stored_energy0: 0.0,
         monitors,
         pool,
@@ -863,6 +888,78 @@ impl System {
         v
     }
 
+    /// Elements in derivative causality whose initial value in the model differs from the
+    /// one the initial states imply (that one is used); each is also a warning
+    /// (`initial_value`) of every simulation of the system.
+    pub fn initial_mismatches(&self) -> &[super::InitialMismatch] {
+        &self.initial_mismatches
+    }
+
+    /// Why the right-hand side is non-finite at `(t, x)`: the first symbol (bond effort or
+    /// flow, stored quantity, signal) whose value is NaN or infinite although every input
+    /// of its law is finite names the element that produced it; the message gives the
+    /// value and its inputs' values (states, bond variables, parameters, `t`). `None`
+    /// when every law is finite there (or only a nonlinear loop's unknowns are not).
+    /// `index` is the state whose derivative the solver found non-finite.
+    pub fn explain_non_finite(&self, t: f64, x: &[f64], index: usize) -> Option<String> {
+        let val = |e: E| -> f64 {
+            self.pool.eval(e, &|v| match v {
+                Var::Time => t,
+                Var::State(i) => x.get(i as usize).copied().unwrap_or(f64::NAN),
+                Var::Param(i) => self.params.get(i as usize).copied().unwrap_or(f64::NAN),
+                Var::Input(_) => 0.0,
+                Var::Unknown(_) | Var::Loop(_) => f64::NAN,
+            })
+        };
+        let uses_loops = |e: E| self.pool.depends_on(e, |v| matches!(v, Var::Loop(_)));
+        let _ = index;
+        for d in &self.diag {
+            if uses_loops(d.value) {
+                continue;
+            }
+            let v = val(d.value);
+            if v.is_finite() {
+                continue;
+            }
+            let mut ins: Vec<String> = Vec::new();
+            let mut all_finite = true;
+            for (name, e) in &d.inputs {
+                let iv = val(*e);
+                all_finite &= iv.is_finite();
+                ins.push(format!("{name} = {}", fmt_value(iv)));
+            }
+            if !all_finite {
+                continue;
+            }
+            for &p in &d.params {
+                let name = self
+                    .param_names
+                    .get(p as usize)
+                    .cloned()
+                    .unwrap_or_default();
+                let pv = self.params.get(p as usize).copied().unwrap_or(f64::NAN);
+                ins.push(format!("{name} = {}", fmt_value(pv)));
+            }
+            let how = if d.eliminated {
+                " (in derivative causality: eliminated by solving the storage equations)"
+            } else {
+                ""
+            };
+            let from = if ins.is_empty() {
+                String::new()
+            } else {
+                format!(" from {}", ins.join(", "))
+            };
+            return Some(format!(
+                "the law of {}{how} gave {} = {}{from}",
+                d.owner,
+                d.name,
+                fmt_value(v)
+            ));
+        }
+        None
+    }
+
     /// The state equations as text, one per line (`d(x)/dt = ...`), then the outputs.
     pub fn equations_text(&self) -> String {
         let mut s = String::new();
@@ -971,6 +1068,12 @@ fn eval_in(pool: &Pool, params: &[f64], exprs: &[E], t: f64, x: &[f64]) -> Vec<f
         Var::Input(_) => 0.0,
         Var::Unknown(_) | Var::Loop(_) => f64::NAN,
     })
+}
+
+/// A value for messages: shortest round-trip text, in exponent form when very large or
+/// small.
+fn fmt_value(v: f64) -> String {
+    crate::solve::fmt_time(v)
 }
 
 fn latex_name(s: &str) -> String {

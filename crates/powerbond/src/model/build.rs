@@ -900,6 +900,25 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
         }
     }
 
+    // ---- bond quantities b.e, b.f (named bonds, and b1, b2, ... for unnamed ones); an
+    // element's own quantity of the same name wins, and a named bond may not shadow one
+    for (k, bond) in ctx.model.bonds.iter().enumerate() {
+        for (q, sym) in [("e", bond.e), ("f", bond.f)] {
+            let key = format!("{}.{q}", bond.name);
+            if ctx.names.contains_key(&key) {
+                if spec.bonds[raw_bonds[k].0].name.is_some() {
+                    return Err(err(
+                        ErrorKind::Duplicate,
+                        &bond.loc,
+                        format!("bond '{}' has the name of an element", bond.name),
+                    ));
+                }
+                continue;
+            }
+            ctx.names.insert(key, Ref::Sym(sym));
+        }
+    }
+
     // ---- signal blocks: names first
     let mut block_syms = Vec::new();
     for b in &spec.blocks {
@@ -1088,7 +1107,10 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
                         ),
                     ));
                 }
-                ctx.model.elements[el].initial = Some(initial);
+                // None when the file gives no initial value (0 is then used, and an
+                // element in derivative causality has nothing to check against)
+                let given = get(k_stored).is_some() || get(k_co).is_some();
+                ctx.model.elements[el].initial = given.then_some(initial);
                 if is_c {
                     ElementKind::C(law_e)
                 } else {

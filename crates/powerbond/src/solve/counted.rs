@@ -16,6 +16,9 @@ pub(crate) struct Counted<'a> {
     /// First (t, index) at which rhs or the Jacobian returned a non-finite value since the
     /// last [`Counted::take_nonfinite`].
     nonfinite: Cell<Option<(f64, usize)>>,
+    /// The latest (t, x) with a finite x at which rhs returned a non-finite value (kept
+    /// for the failure report: which element's law produced it).
+    pub last_bad: RefCell<Option<(f64, Vec<f64>)>>,
     cache: RefCell<JacCache>,
 }
 
@@ -37,6 +40,7 @@ impl<'a> Counted<'a> {
             rhs_evals: Cell::new(0),
             jac_evals: Cell::new(0),
             nonfinite: Cell::new(None),
+            last_bad: RefCell::new(None),
             cache: RefCell::new(JacCache {
                 valid: false,
                 t: 0.0,
@@ -53,6 +57,9 @@ impl<'a> Counted<'a> {
             if let Some(i) = dx.iter().position(|v| !v.is_finite()) {
                 self.nonfinite.set(Some((t, i)));
             }
+        }
+        if x.iter().all(|v| v.is_finite()) && dx.iter().any(|v| !v.is_finite()) {
+            *self.last_bad.borrow_mut() = Some((t, x.to_vec()));
         }
     }
 
@@ -108,10 +115,17 @@ pub(crate) fn jacobian_at(sys: &dyn OdeSystem, t: f64, x: &[f64]) -> Option<Spar
     Some((pattern, vals))
 }
 
-/// Spectral-radius estimate of the sparse matrix (`pattern`, `vals`) of size `n`: 30 power
-/// iterations, the largest growth factor seen in the last 10 (robust to complex pairs,
-/// where the ratio oscillates).
+/// Spectral-radius estimate of the sparse matrix (`pattern`, `vals`) of size `n`, by
+/// Gelfand's formula `ρ = lim ||A^k v||^(1/k)`: 80 power iterations from a fixed start
+/// vector, and the geometric mean of the growth factors `||A v_k|| / ||v_k||` over the
+/// last 60 (`(||A^80 v|| / ||A^20 v||)^(1/60)`). The mean, unlike the largest single
+/// growth factor, is not inflated by the non-normal transient of a badly scaled matrix
+/// (an LC ladder with `1/C = 1e9`, `1/L = 1e-3` has `||A|| = 1e9` but `ρ = 2 / sqrt(L C)`),
+/// and averages the oscillation of complex pairs out: on a matrix whose dominant
+/// eigenvalues have one modulus it converges to that modulus.
 pub(crate) fn spectral_radius_of(n: usize, pattern: &[(usize, usize)], vals: &[f64]) -> f64 {
+    const ITERS: usize = 80;
+    const SKIP: usize = 20;
     if n == 0 {
         return 0.0;
     }
@@ -120,8 +134,10 @@ pub(crate) fn spectral_radius_of(n: usize, pattern: &[(usize, usize)], vals: &[f
         .collect();
     let mut w = vec![0.0; n];
     let norm = |a: &[f64]| a.iter().map(|e| e * e).sum::<f64>().sqrt();
-    let mut est: f64 = 0.0;
-    for it in 0..30 {
+    let mut log_sum = 0.0;
+    let mut counted = 0usize;
+    let mut largest: f64 = 0.0;
+    for it in 0..ITERS {
         let nv = norm(&v);
         if nv == 0.0 || !nv.is_finite() {
             break;
@@ -134,12 +150,28 @@ pub(crate) fn spectral_radius_of(n: usize, pattern: &[(usize, usize)], vals: &[f
             }
         }
         let g = norm(&w);
-        if it >= 20 {
-            est = est.max(g);
+        if !g.is_finite() {
+            return f64::INFINITY;
+        }
+        largest = largest.max(g);
+        if g == 0.0 {
+            // A v = 0: nilpotent on this start (or zero): nothing grows.
+            return if counted == 0 {
+                0.0
+            } else {
+                (log_sum / counted as f64).exp()
+            };
+        }
+        if it >= SKIP {
+            log_sum += g.ln();
+            counted += 1;
         }
         std::mem::swap(&mut v, &mut w);
     }
-    est
+    if counted == 0 {
+        return largest;
+    }
+    (log_sum / counted as f64).exp()
 }
 
 /// Lightly damped oscillatory 2x2 couplings of the Jacobian faster than `omega_min` (rad/s).

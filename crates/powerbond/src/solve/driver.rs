@@ -145,7 +145,34 @@ pub(crate) fn run(
     sol.stats.jac_evals = c.jac_evals.get();
     sol.stats.events = sol.events.len();
     if let Err(e) = result {
-        sol.error = Some(e);
+        sol.error = Some(explain(sys, &c, &ctx.x, ctx.t, e));
+    }
+}
+
+/// A non-finite state or right-hand side, explained by the system when it can (which
+/// element's law produced the first non-finite value, and from which inputs): evaluated
+/// at the latest point where the right-hand side was non-finite, else at the last
+/// accepted state.
+fn explain(
+    sys: &dyn OdeSystem,
+    c: &Counted<'_>,
+    x: &[f64],
+    t_acc: f64,
+    e: SolveError,
+) -> SolveError {
+    let SolveError::NonFinite { t, index } = e else {
+        return e;
+    };
+    let bad = c.last_bad.borrow_mut().take();
+    let (tb, xb) = bad.unwrap_or_else(|| (t_acc, x.to_vec()));
+    match sys.explain_non_finite(tb, &xb, index) {
+        Some(detail) => SolveError::NonFiniteSource {
+            t,
+            index,
+            state: sys.state_name(index).unwrap_or_default(),
+            detail,
+        },
+        None => SolveError::NonFinite { t, index },
     }
 }
 

@@ -63,6 +63,28 @@ pub trait OdeSystem {
     fn time_events(&self, _t0: f64, _t_end: f64) -> Vec<f64> {
         Vec::new()
     }
+    /// Why the right-hand side (feeding state `index`) is non-finite at `(t, x)`: which
+    /// part of the model produced the first non-finite value and from which inputs.
+    /// `None` (the default): no explanation.
+    fn explain_non_finite(&self, _t: f64, _x: &[f64], _index: usize) -> Option<String> {
+        None
+    }
+    /// The name of state `index`, for messages (`None`: unnamed).
+    fn state_name(&self, _index: usize) -> Option<String> {
+        None
+    }
+}
+
+/// A time (s) for messages: the shortest text that reads back as the same number, in
+/// exponent form when very large or small (`1e300`, `2.5e-9`, `0.125`, `3`), never
+/// hundreds of digits.
+pub fn fmt_time(t: f64) -> String {
+    let a = t.abs();
+    if a == 0.0 || (1e-4..1e7).contains(&a) || !a.is_finite() {
+        format!("{t}")
+    } else {
+        format!("{t:e}")
+    }
 }
 
 /// Integration method.
@@ -304,7 +326,7 @@ pub struct Solution {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolveError {
     /// The adaptive step size fell below what the time resolution allows.
-    #[error("step size {h:.3e} s too small at t = {t} s")]
+    #[error("step size {h:.3e} s too small at t = {} s", fmt_time(*t))]
     StepSizeTooSmall {
         /// Time reached.
         t: f64,
@@ -312,15 +334,28 @@ pub enum SolveError {
         h: f64,
     },
     /// A state (or the right-hand side feeding it) became NaN or infinite.
-    #[error("state {index} became non-finite (NaN or inf) at t = {t} s")]
+    #[error("state {index} became non-finite (NaN or inf) at t = {} s", fmt_time(*t))]
     NonFinite {
         /// Time reached.
         t: f64,
         /// Index of the first offending state.
         index: usize,
     },
+    /// [`SolveError::NonFinite`] with its source found: the state's name and which
+    /// element's law gave the first non-finite value, with the values of its inputs.
+    #[error("state {index} ({state}) became non-finite (NaN or inf) at t = {} s: {detail}", fmt_time(*t))]
+    NonFiniteSource {
+        /// Time reached.
+        t: f64,
+        /// Index of the first offending state.
+        index: usize,
+        /// Its name.
+        state: String,
+        /// The source: the element, its law's output and its inputs' values.
+        detail: String,
+    },
     /// [`SolverOptions::max_steps`] reached.
-    #[error("maximum number of steps ({steps}) reached at t = {t} s")]
+    #[error("maximum number of steps ({steps}) reached at t = {} s", fmt_time(*t))]
     MaxSteps {
         /// Time reached.
         t: f64,
@@ -329,14 +364,14 @@ pub enum SolveError {
     },
     /// The Newton iteration or the error test kept failing.
     #[error(
-        "the integrator failed to converge at t = {t} s (repeated Newton or error-test failures)"
+        "the integrator failed to converge at t = {} s (repeated Newton or error-test failures)", fmt_time(*t)
     )]
     ConvergenceFailure {
         /// Time reached.
         t: f64,
     },
     /// [`SolverOptions::wall_clock_limit`] exceeded.
-    #[error("wall-clock limit of {limit:?} exceeded at t = {t} s")]
+    #[error("wall-clock limit of {limit:?} exceeded at t = {} s", fmt_time(*t))]
     WallClockLimit {
         /// Time reached.
         t: f64,
@@ -344,7 +379,7 @@ pub enum SolveError {
         limit: Duration,
     },
     /// Root events re-triggered too fast (see the chattering rule in the module docs).
-    #[error("root {root} chatters at t = {t} s: {count} events in quick succession")]
+    #[error("root {root} chatters at t = {} s: {count} events in quick succession", fmt_time(*t))]
     Chattering {
         /// Time reached.
         t: f64,
@@ -354,7 +389,7 @@ pub enum SolveError {
         count: usize,
     },
     /// The Jacobian (I - γ h J) could not be factorized.
-    #[error("singular iteration matrix at t = {t} s")]
+    #[error("singular iteration matrix at t = {} s", fmt_time(*t))]
     SingularMatrix {
         /// Time reached.
         t: f64,
@@ -366,7 +401,7 @@ pub enum SolveError {
     #[error("invalid solver options: {0}")]
     InvalidOptions(String),
     /// Any other failure reported by the integrator library.
-    #[error("integrator failure at t = {t} s: {msg}")]
+    #[error("integrator failure at t = {} s: {msg}", fmt_time(*t))]
     Integrator {
         /// Time reached.
         t: f64,
@@ -480,8 +515,9 @@ pub const AUTO_OSCILLATORY_PAIRS: usize = 32;
 /// What [`auto_choice`] measured at `t0` and the method it picked.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AutoChoice {
-    /// Spectral radius `ρ` of df/dx at `t0` (1/s), by power iteration; infinite when the
-    /// Jacobian is not finite there.
+    /// Spectral radius `ρ` of df/dx at `t0` (1/s), estimated by Gelfand's formula (the
+    /// geometric mean of 60 power-iteration growth factors, after 20 to settle); infinite
+    /// when the Jacobian is not finite there.
     pub spectral_radius: f64,
     /// `ρ (t_end - t0) / N_acc` with `N_acc = 50 rtol^(-1/5)`: how many times more steps
     /// an explicit method needs for stability than for accuracy (roughly).
@@ -495,7 +531,9 @@ pub struct AutoChoice {
 
 /// The rule behind [`Method::Auto`], evaluated at `t0`:
 ///
-/// 1. `ρ`, the spectral radius of the Jacobian, by 30 power iterations. An explicit method
+/// 1. `ρ`, the spectral radius of the Jacobian, estimated by Gelfand's formula
+///    `||J^k v||^(1/k)` over 80 power iterations (not the largest single growth factor,
+///    which a badly scaled, non-normal Jacobian inflates by orders of magnitude). An explicit method
 ///    is stable for steps `h ≲ 3/ρ`; accuracy alone is expected to need about
 ///    `N_acc = 50 · rtol^(-1/5)` steps over the horizon. The *stiffness* is
 ///    `ρ (t_end - t0) / N_acc`.
