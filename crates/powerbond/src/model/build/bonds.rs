@@ -3,7 +3,7 @@
 //! (union-find over ports; a junction is one node), and each bond's effort and flow
 //! symbols, named after the element they enter (`C1.e`, `TF1.f2`) or the bond (`b3.e`).
 
-use super::ctx::{err, Ctx};
+use super::ctx::{err, Ctx, Ref};
 use super::elements::Kind;
 use crate::graph::{Bond, Domain, Loc, SymbolKind};
 use crate::spec::{ErrorKind, ModelError, ModelSpec};
@@ -319,4 +319,29 @@ impl Dsu {
             self.parent[a] = b;
         }
     }
+}
+
+/// The bond quantities `b.e`, `b.f` as names (named bonds, and `b1, b2, ...` for unnamed
+/// ones). An element's own quantity of the same name wins; a bond named in the file may not
+/// take an element quantity's name.
+pub(super) fn name_quantities(ctx: &mut Ctx, spec: &ModelSpec) -> Result<(), ModelError> {
+    for k in 0..ctx.model.bonds.len() {
+        let bond = &ctx.model.bonds[k];
+        let named = spec.bonds.get(k).is_some_and(|b| b.name.as_deref() == Some(&bond.name));
+        for (q, sym) in [("e", bond.e), ("f", bond.f)] {
+            let key = format!("{}.{q}", bond.name);
+            if ctx.names.contains_key(&key) {
+                if named {
+                    return Err(err(
+                        ErrorKind::Duplicate,
+                        &bond.loc,
+                        format!("bond '{}' has the name of an element", bond.name),
+                    ));
+                }
+                continue;
+            }
+            ctx.names.insert(key, Ref::Sym(sym));
+        }
+    }
+    Ok(())
 }

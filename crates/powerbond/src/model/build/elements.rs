@@ -598,7 +598,10 @@ fn storage(ctx: &mut Ctx, inp: &ElementIn<'_>, is_c: bool) -> Result<ElementKind
             ),
         ));
     }
-    ctx.model.elements[inp.el].initial = Some(initial);
+    // None when the file gives no initial value (0 is then used, and an element in
+    // derivative causality has nothing to check against)
+    let given = inp.get(k_stored).is_some() || inp.get(k_co).is_some();
+    ctx.model.elements[inp.el].initial = given.then_some(initial);
     Ok(if is_c {
         ElementKind::C(law_e)
     } else {

@@ -69,6 +69,7 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
     let kinds: Vec<elements::Kind> = defs.iter().map(|d| d.kind).collect();
     bonds::connect(&mut ctx, &spec, &kinds, &floc)?;
     elements::name_quantities(&mut ctx, &spec, &defs)?;
+    bonds::name_quantities(&mut ctx, &spec)?;
     let block_syms = blocks::declare(&mut ctx, &spec, &floc)?;
     elements::laws(&mut ctx, &spec, &defs, &floc)?;
     for (b, &out) in spec.blocks.iter().zip(&block_syms) {
