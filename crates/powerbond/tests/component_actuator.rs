@@ -385,7 +385,7 @@ fn cylinder_leakage_conserves_the_oil_volume() {
     let idx = |n: &str| names.iter().position(|s| s == n).unwrap();
     let (ia, ib, ix) = (idx("cyl.CA.e"), idx("cyl.CB.e"), idx("cyl.Stop.q"));
     let beta_e = |p: f64| {
-        let s = (p + 1e5).max(1e-3); // the component default s_min = 1e-3 Pa
+        let s = (p + 1e5).max(1e-3 * 1e5); // the component default s_min = 1e-3 p_knee
         BETA * s / (s + 1e5)
     };
     let g = PI * D_P * 64e-15 / (12.0 * MU * 0.01);
@@ -739,7 +739,7 @@ fn hose_pressure_equalises_behind_a_closed_end() {
         "src",
         "pressure_source",
         &[
-            ("p", "min(t / 0.5, 1) * 10e6".into()),
+            ("p", "min(t / 0.5[s], 1) * 10[MPa]".into()),
             ("R", "1e8 Pa*s/m^3".into()),
         ],
     );

@@ -56,8 +56,11 @@ fn integrator_loop(r: &str, pid: &[(&str, &str)]) -> ModelSpec {
     let mut fields: Vec<(&str, Spanned)> = vec![("r", sp(r)), ("y", sp("plant"))];
     fields.extend(pid.iter().map(|(k, v)| (*k, sp(v))));
     let mut s = ModelSpec::new("t");
-    s.component("ctl", "pid", &fields)
-        .block("plant", "integrator", &[("input", sp("ctl.u"))]);
+    s.component("ctl", "pid", &fields).block(
+        "plant",
+        "integrator",
+        &[("input", sp("ctl.u")), ("k", sp("1 m/s"))],
+    );
     for o in [
         "u", "u_raw", "e", "e_dot_f", "r_dot_f", "r_ddot_f", "integral",
     ] {
@@ -97,7 +100,7 @@ fn p_control_of_an_integrator_plant_is_a_first_order_lag() {
 fn filtered_derivative_of_a_ramp_converges_with_t_f() {
     let (a, tf) = (0.3, 0.01);
     let mut s = ModelSpec::new("t");
-    s.block("ref", "ramp", &[("slope", sp("0.3"))])
+    s.block("ref", "ramp", &[("slope", sp("0.3 m/s"))])
         .component(
             "ctl",
             "pid",

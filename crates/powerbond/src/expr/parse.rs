@@ -334,6 +334,9 @@ enum Fun {
     Pow,
     Clamp,
     If,
+    /// `cast(x, 1[unit])`: the value of `x`; the second argument only declares the
+    /// dimension for the dimension check ([`crate::dims`]).
+    Cast,
 }
 
 fn function(name: &str) -> Option<Fun> {
@@ -362,6 +365,7 @@ fn function(name: &str) -> Option<Fun> {
         "pow" => Fun::Pow,
         "clamp" => Fun::Clamp,
         "if" => Fun::If,
+        "cast" => Fun::Cast,
         _ => return None,
     })
 }
@@ -700,6 +704,10 @@ fn apply(
         Fun::Clamp => match args[..] {
             [x, lo, hi] => pool.clamp(x, lo, hi),
             _ => return Err(arity_err("3 arguments")),
+        },
+        Fun::Cast => match args[..] {
+            [a, _] => a,
+            _ => return Err(arity_err("2 arguments (a value and a unit such as 1[N])")),
         },
         Fun::If => match (cond, args) {
             (Some((c, swap)), &[a, b]) => {

@@ -1234,6 +1234,7 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
         }
     }
     let _ = &ctx.file;
+    crate::dims::check(&spec, &ctx.model)?;
     Ok(ctx.model)
 }
 

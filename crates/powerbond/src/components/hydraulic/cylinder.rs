@@ -1,4 +1,5 @@
-//! Double-acting single-rod cylinder with the load mass attached (spec section 3).
+//! Double-acting single-rod cylinder with the load mass attached (Arvani et al. 2011,
+//! section 2.2; chamber law of Merritt, *Hydraulic Control Systems*, 1967, section 3.3).
 
 use crate::components::{ComponentDef, Expansion, ParamDef, PortDef, SignalDef};
 use crate::graph::{Domain, Loc};
@@ -12,7 +13,7 @@ pub static CYLINDER: ComponentDef = ComponentDef {
     category: "hydraulic",
     summary: "double-acting single-rod cylinder with load mass, leakage and end stops",
     doc: r#"A double-acting, single-rod cylinder with the load rigidly attached to the rod
-(Arvani et al. 2011, section 2.2 and figure 8; project spec section 3).
+(Arvani et al. 2011, section 2.2 and figure 8).
 
 **Conventions.** The position `x` is measured from the cap end, positive extending;
 `x` in `[0, stroke]`, `stroke = L_barrel - L_piston`. Chamber A is on the cap side
@@ -20,7 +21,8 @@ pub static CYLINDER: ComponentDef = ComponentDef {
 Flows at `A` and `B` are positive into the chambers. A force bonded into `rod`
 (`F -> cyl.rod`) pushes in `+x`. Pressures are gauge.
 
-**Chambers** (C elements with a pressure state, on the 0-junctions of ports A and B):
+**Chambers** (C elements with a pressure state, on the 0-junctions of ports A and B;
+the continuity equation of Merritt, *Hydraulic Control Systems*, 1967, eq. 3-47):
 
     V_A = V_A0 + A_A x                 V_B = V_B0 + A_B (stroke - x)
     dp_A/dt = beta_e(p_A)/V_A (q_A - A_A v - q_leak)
@@ -28,12 +30,22 @@ Flows at `A` and `B` are positive into the chambers. A force bonded into `rod`
     beta_e(p) = beta s/(s + p_knee),   s = max(p - p_vap, s_min)
 
 `beta` and `p_vap` come from the fluid. The effective bulk modulus falls towards zero at
-the vapour pressure, so the pressure cannot be pulled far below `p_vap`; the floor
-`s_min` (default 1e-3 Pa) keeps the capacitance `V/beta_e` finite there
-(`beta_e(p_vap) = beta s_min/(s_min + p_knee)`, 15 Pa with the defaults), so a
-cavitating chamber stays within a fraction of a pascal of `p_vap` and can refill.
-`p_knee = 0` gives the constant `beta` of the paper. The volumes are floored at 1 % of
-the dead volume (reached only far beyond the end stops).
+the vapour pressure (entrained air and vapour: the knee `p_knee`), so the pressure is
+held near `p_vap` when the chamber is pulled apart. Below `p_vap + s_min` the bulk
+modulus is held at its floor value `beta_min = beta s_min/(s_min + p_knee)`: the chamber
+then behaves as a soft volume, and the pressure deficit stands for the void (vapour and
+released air) that opens in it,
+
+    V_void = V (p_vap + s_min - p) / beta_min     (p < p_vap + s_min)
+
+(output `V_void_A`, `V_void_B`). The void refills when flow returns. The default floor
+`s_min = 1e-3 p_knee` (so `beta_min` is about `beta/1000`) is set from the chamber's own
+pressure scale: a floor far below the knee stores the void volume in the logarithm of a
+tiny pressure difference and makes the result depend on the solver and its tolerance.
+With the default, a void of 1 % of the chamber volume puts the pressure
+`0.01 beta_min` (15 kPa for `beta` = 1.5 GPa) below `p_vap`. `p_knee = 0` gives the constant
+`beta` of the paper (the floor is then 1e-3 Pa and has no effect above `p_vap`). The
+volumes are floored at 1 % of the dead volume (reached only far beyond the end stops).
 
 **Leakage** A -> B through the annular clearance (Hagen-Poiseuille):
 `q_leak = G_leak (p_A - p_B)`, `G_leak = pi D_p c_r^3 / (12 mu L_piston)`, an R element
@@ -57,8 +69,9 @@ lengths, masses, stiffness and damping must be physical (`D_r < D_p`,
 `L_piston < L_barrel`, `V_A0, V_B0 > 0`, masses >= 0 with `m_p + M_L > 0`, ...).
 
 Sources: Arvani, Rideout, Krouglicof, Butt (2011), sections 2.2 and appendix A
-(diameters, lengths, masses); dead volumes, clearance, friction and stop values are the
-project's assumed defaults (spec section 3)."#,
+(diameters, lengths, masses); Merritt (1967) for the chamber continuity equation and the
+annular leakage; dead volumes, clearance, friction, stop values, the knee and the floor
+are assumed defaults of this library."#,
     ports: &[
         PortDef {
             name: "A",
@@ -172,8 +185,8 @@ project's assumed defaults (spec section 3)."#,
             name: "s_min",
             unit: "Pa",
             dim: Dimension::PRESSURE,
-            default: Some("1e-3 Pa"),
-            description: "floor of p - p_vap in beta_e (keeps the capacitance finite)",
+            default: Some("max(1e-3 * p_knee, 1e-3[Pa])"),
+            description: "floor of p - p_vap in beta_e (default 1e-3 p_knee; below it the pressure deficit stands for a void volume)",
         },
         ParamDef {
             name: "x0",
@@ -255,6 +268,16 @@ project's assumed defaults (spec section 3)."#,
             name: "q_B_in",
             unit: "m^3/s",
             description: "flow into chamber B from port B",
+        },
+        SignalDef {
+            name: "V_void_A",
+            unit: "m^3",
+            description: "void (vapour and air) volume in chamber A: V_A (p_vap + s_min - p_A) / beta_min when positive",
+        },
+        SignalDef {
+            name: "V_void_B",
+            unit: "m^3",
+            description: "void (vapour and air) volume in chamber B",
         },
     ],
     uses_fluid: true,
@@ -409,6 +432,16 @@ fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
         ),
     );
     ex.derived("M", &format!("{} + {}", p("m_p"), p("M_L")));
+    // The floor of the effective bulk modulus (at p <= p_vap + s_min).
+    ex.derived(
+        "beta_min",
+        &format!(
+            "{beta} * {} / ({} + {})",
+            p("s_min"),
+            p("s_min"),
+            p("p_knee")
+        ),
+    );
 
     let x = q("Stop.q");
     let (a_a, a_b, stroke) = (p("A_A"), p("A_B"), p("stroke"));
@@ -527,16 +560,36 @@ fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
         &format!("{} - {} - {}", q("CB.f"), q("TB.f2"), q("RL.f")),
     );
 
+    // Void volumes: the pressure deficit below p_vap + s_min at the floor modulus.
+    let void = |v: &str, c: &str| {
+        format!(
+            "{v} * max({p_vap} + {} - {}, 0) / {}",
+            p("s_min"),
+            q(c),
+            p("beta_min")
+        )
+    };
+    let (void_a, void_b) = (void(&v_a, "CA.e"), void(&v_b, "CB.e"));
+    ex.output("V_void_A", &void_a);
+    ex.output("V_void_B", &void_b);
+
     // Guard rails (warnings): cavitation and the end stops.
     use crate::monitor::MonitorKind::{Above, Below};
-    let near_vap = format!("{p_vap} + 1000");
-    for (side, c) in [("A", "CA.e"), ("B", "CB.e")] {
+    let near_vap = format!("{p_vap} + 1000[Pa]");
+    for (side, c, vv) in [("A", "CA.e", &void_a), ("B", "CB.e", &void_b)] {
         ex.monitor(
             &format!("cavitation_{side}"),
             &q(c),
             Below,
             &near_vap,
-            &format!("the pressure in chamber {side} reached the vapour pressure (within 1 kPa): the oil cavitates; the model holds the pressure there, the result is only qualitative"),
+            &format!("the pressure in chamber {side} came within 1 kPa of the vapour pressure p_vap: the oil cavitates (the extreme is the lowest pressure; the limit is p_vap + 1 kPa)"),
+        );
+        ex.monitor(
+            &format!("void_{side}"),
+            vv,
+            Above,
+            "0",
+            &format!("a void (vapour and released air) opened in chamber {side}: its pressure went below p_vap + s_min, and the deficit stands for a void volume at the floor bulk modulus beta_min (the extreme is the largest void volume, m^3; output V_void_{side}); the result is only as good as that cavitation model"),
         );
     }
     ex.monitor(

@@ -136,7 +136,7 @@ fn expand_step(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
     let (b, a) = (ex.p("before"), ex.p("after"));
     // A positive stand-in for t_rise in denominators (the smooth branch is only taken
     // when t_rise > 0).
-    ex.derived("t_rise_pos", &format!("max({tr}, 1e-30)"));
+    ex.derived("t_rise_pos", &format!("max({tr}, 1e-30[s])"));
     let trp = ex.q("t_rise_pos");
     ex.block(
         "s",
