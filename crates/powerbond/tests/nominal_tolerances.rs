@@ -288,7 +288,7 @@ version = 1
 U  = { type = "Se", effort = "1 V", domain = "electrical" }
 J  = { type = "1", domain = "electrical" }
 R  = { type = "R", R = "1 Ohm" }
-Cv = { type = "C", effort = "q / (1e-3 * (1 + t))" }
+Cv = { type = "C", effort = "q / (1e-3[F] * (1 + t / 1[s]))" }
 
 [bonds]
 b1 = "U -> J"

@@ -328,7 +328,7 @@ fn model_of(g: &Graph) -> Result<powerbond::graph::Model, String> {
     let mut s = ModelSpec::new("prop");
     let num = |v: f64| Spanned::from(v);
     for n in &g.nodes {
-        let src = format!("{} * sin(1.3 * t)", n.value);
+        let src = format!("{} * sin(1.3[Hz] * t)", n.value);
         match n.kind {
             NodeKind::Se => s.element(&n.name, "Se", &[("effort", Spanned::from(&*src))]),
             NodeKind::Sf => s.element(&n.name, "Sf", &[("flow", Spanned::from(&*src))]),

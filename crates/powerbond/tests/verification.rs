@@ -386,11 +386,11 @@ fn nonlinear_loop_without_solution_reports_time_and_elements() {
         .unwrap()
         .replace(
             "O1   = { type = \"R\", flow = \"K1 * sroot(e, dp_reg)\" }",
-            "O1   = { type = \"R\", flow = \"K1 * tanh(e)\" }",
+            "O1   = { type = \"R\", flow = \"K1 * tanh(e / 1[Pa])\" }",
         )
         .replace(
             "O2   = { type = \"R\", flow = \"K2 * sroot(e, dp_reg)\" }",
-            "O2   = { type = \"R\", flow = \"0.01 + K2 * tanh(e)\" }",
+            "O2   = { type = \"R\", flow = \"0.01[m^3/s] + K2 * tanh(e / 1[Pa])\" }",
         );
     assert!(text.contains("tanh"));
     let model = powerbond::model::load_str("broken.toml", &text).unwrap();
