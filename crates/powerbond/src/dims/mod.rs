@@ -86,11 +86,13 @@ impl Dim {
     }
 
     /// Product.
+    #[allow(clippy::should_implement_trait)]
     pub fn mul(self, o: Dim) -> Dim {
         self.zip(o, |a, b| a.saturating_add(b))
     }
 
     /// Quotient.
+    #[allow(clippy::should_implement_trait)]
     pub fn div(self, o: Dim) -> Dim {
         self.zip(o, |a, b| a.saturating_sub(b))
     }
@@ -544,6 +546,9 @@ impl<'a> Checker<'a> {
     }
 }
 
+/// A field of an element: its key, the dimension it needs, its local names.
+type FieldRule<'a> = (&'a str, Option<Dim>, Vec<(&'a str, Dim)>);
+
 fn kind(t: &str) -> &'static str {
     match t {
         "Se" | "MSe" => "Se",
@@ -653,7 +658,7 @@ pub fn check(spec: &ModelSpec, model: &Model) -> Result<DimsReport, ModelError> 
             _ => None,
         };
         let dd = d.unwrap_or(free4);
-        let fields: Vec<(&str, Option<Dim>, Vec<(&str, Dim)>)> = match kind(&it.type_name) {
+        let fields: Vec<FieldRule> = match kind(&it.type_name) {
             "Se" => vec![("effort", g(E), vec![])],
             "Sf" => vec![("flow", g(F), vec![])],
             "C" => vec![
