@@ -98,6 +98,7 @@ pub mod causality;
 pub mod compile;
 pub mod components;
 pub mod diagram;
+pub mod dims;
 pub mod error;
 pub mod experiment;
 pub mod expr;
@@ -109,6 +110,7 @@ pub mod solve;
 pub mod spec;
 pub mod sweep;
 pub mod units;
+pub mod verify;
 
 // The facade: the types a user needs, flat at the crate root.
 pub use analysis::{FrequencyResponse, LinearModel, OperatingPoint};

@@ -76,6 +76,7 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
         blocks::build_block(&mut ctx, b, out, &floc)?;
     }
     outputs::outputs(&mut ctx, &spec, &floc)?;
+    crate::dims::check(&spec, &ctx.model)?;
     Ok(ctx.model)
 }
 
