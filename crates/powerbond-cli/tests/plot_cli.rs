@@ -25,7 +25,7 @@ P = { type = "Sf", flow = "Q", domain = "hydraulic" }
 N = { type = "0" }
 T = { type = "C", C = "Ch" }
 O = { type = "R", R = "Rh" }
-S = { type = "Se", effort = "V0 * (1 - exp(-t / 0.01))", domain = "electrical" }
+S = { type = "Se", effort = "V0 * (1 - exp(-t / 0.01[s]))", domain = "electrical" }
 L = { type = "1" }
 Rl = { type = "R", R = "Rel" }
 

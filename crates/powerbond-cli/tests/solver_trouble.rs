@@ -145,7 +145,7 @@ fn stiff_model_on_the_explicit_solver_hits_max_steps() {
 [model]
 name = "stiff"
 [signals]
-x = { type = "integrator", input = "-1e6 * (x - cos(t))", x0 = 1 }
+x = { type = "integrator", input = "-1e6 * (x - cos(t / 1[s]))", x0 = 1 }
 [outputs]
 x = "x"
 [simulation]
@@ -217,7 +217,7 @@ fn wall_clock_limit_stops_a_run_that_would_not_end() {
 [model]
 name = "stiff"
 [signals]
-x = { type = "integrator", input = "-1e6 * (x - cos(t))", x0 = 1 }
+x = { type = "integrator", input = "-1e6 * (x - cos(t / 1[s]))", x0 = 1 }
 [outputs]
 x = "x"
 [simulation]

@@ -10,6 +10,7 @@ use crate::experiment::OptionsError;
 use crate::graph::{Loc, Model};
 use crate::model::ModelError;
 use crate::solve::SolveError;
+use crate::sweep::SweepError;
 
 /// Any error of the library's stages.
 #[derive(Debug, thiserror::Error)]
@@ -67,9 +68,7 @@ impl Error {
     /// The class of the error.
     pub fn class(&self) -> Class {
         match self {
-            // (A model file that cannot be read is reported as a model error today; when
-            // it gets its own error kind it belongs to `Class::Io`.)
-            Error::Model(_) => Class::BadInput,
+            Error::Model(e) => model_class(e),
             Error::Compile { source, .. } => match **source {
                 CompileError::Internal(_) => Class::Io,
                 _ => Class::BadInput,
@@ -78,7 +77,11 @@ impl Error {
             Error::Solve(SolveError::InvalidOptions(_)) => Class::BadInput,
             Error::Solve(_) => Class::Failed,
             Error::Analysis(e) => analysis_class(e),
-            Error::Sweep(e) => e.class(),
+            Error::Sweep(e) => match e {
+                SweepError::Model(e) => model_class(e),
+                SweepError::Invalid(_) => Class::BadInput,
+                SweepError::Io { .. } => Class::Io,
+            },
             Error::Io { .. } => Class::Io,
         }
     }
@@ -101,6 +104,14 @@ impl Error {
     }
 }
 
+/// The class of a model error: bad input, every kind of it. A model or experiment file
+/// that cannot be read ([`crate::spec::ErrorKind::Io`]) is a wrong path given as input, so it is bad
+/// input too (the CLI's exit code 2, as it always was); writing a result is what can be
+/// an I/O failure ([`Class::Io`]).
+pub fn model_class(_e: &ModelError) -> Class {
+    Class::BadInput
+}
+
 /// The class of an analysis error: a bad request (unknown names, wrong lengths, invalid
 /// arguments, unusable signals) or a failed analysis.
 pub fn analysis_class(e: &AnalysisError) -> Class {
@@ -114,39 +125,9 @@ pub fn analysis_class(e: &AnalysisError) -> Class {
     }
 }
 
-/// The place of a compile error: the declaration of the first element or signal block it
-/// names that has one, else the model's file (or name).
-pub fn compile_error_place(model: &Model, e: &CompileError) -> Loc {
-    for name in e.elements() {
-        let name = name.strip_prefix("bond ").unwrap_or(&name);
-        if let Some(el) = model.elements.iter().find(|x| x.name == name) {
-            if el.loc.line > 0 {
-                return el.loc.clone();
-            }
-        }
-        if let Some(s) = model.signals.iter().find(|s| s.block == name) {
-            if s.loc.line > 0 {
-                return s.loc.clone();
-            }
-        }
-    }
-    model_loc(model)
-}
-
-/// The model's file as a place without a line (its name when it has no file).
-pub fn model_loc(model: &Model) -> Loc {
-    let file = model
-        .elements
-        .first()
-        .map(|e| e.loc.file.clone())
-        .filter(|f| !f.is_empty())
-        .unwrap_or_else(|| model.name.clone());
-    Loc {
-        file,
-        line: 0,
-        col: 0,
-    }
-}
+// The place of a compile error is found in `compile` (the layer that knows its errors);
+// the old paths stay.
+pub use crate::compile::{compile_error_place, model_loc};
 
 /// [`crate::compile::compile`] with its error placed in the model ([`Error::Compile`]).
 pub fn compile_placed(

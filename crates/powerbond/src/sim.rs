@@ -2,10 +2,11 @@
 //! ([`output_units`]), and writing and reading them as CSV ([`csv`]).
 
 pub mod csv;
-pub mod output_units;
+/// The output units are inferred at compile time; their old path stays.
+pub use crate::compile::output_units;
 
+pub use crate::compile::Unit;
 pub use csv::{read_csv, CsvError, CsvTable};
-pub use output_units::Unit;
 
 pub mod monitor;
 
@@ -275,7 +276,7 @@ fn finish(sys: &System, sol: crate::solve::Solution, opts: &SolverOptions) -> Si
     let mut warnings = monitor::evaluate(sys, &sol.t, &sol.x, &rows, opts);
     // initial values of eliminated storage that the model gives but cannot be used
     for m in sys.initial_mismatches() {
-        warnings.push(crate::monitor::Warning {
+        warnings.push(monitor::Warning {
             name: "initial_value".into(),
             message: m.to_string(),
             first_t: opts.t0,

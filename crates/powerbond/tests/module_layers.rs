@@ -10,12 +10,7 @@ use std::path::{Path, PathBuf};
 /// References that are known and being removed on another branch: (file under src/,
 /// module referred to, why). Each must still be present (the test fails when one is gone,
 /// so that the exemption is deleted with it).
-const PENDING: &[(&str, &str, &str)] = &[(
-    "components/hydraulic/cylinder.rs",
-    "model",
-    "cylinder.rs is rewritten on another branch; its `use crate::model::{ErrorKind, \
-     ModelError, Value}` becomes `use crate::spec::{...}` at the merge",
-)];
+const PENDING: &[(&str, &str, &str)] = &[];
 
 /// Source text without comments and with string and char literals emptied, so that
 /// neither a doc link nor a message can count as a reference.

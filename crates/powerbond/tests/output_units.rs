@@ -118,7 +118,7 @@ fn translation_and_energy_outputs() {
         b3 = "J -> B"
         [outputs]
         pos = "K.q - x_off"
-        shifted = "K.q + 0.02"
+        shifted = "K.q + 0.02[m]"
         v = "M.f"
         p = "M.p"
         F = "K.e"
@@ -131,7 +131,8 @@ fn translation_and_energy_outputs() {
         src,
         &[
             ("pos", "m"),
-            // a literal in a sum takes the other terms' dimension
+            // a literal in a sum carries its unit (a bare number there is rejected by
+            // the dimension check)
             ("shifted", "m"),
             ("v", "m/s"),
             ("p", "N s"),
@@ -230,7 +231,7 @@ fn hydraulic_outputs_named_freely() {
         level = "T.q"
         q_out = "O.f"
         speed = "sqrt(2 * T.e / rho)"
-        q_orifice = "0.6 * A_o * sroot(2 * T.e / rho, 1)"
+        q_orifice = "0.6 * A_o * sroot(2 * T.e / rho, 1[m^2/s^2])"
         root_p = "sqrt(T.e)"
         pump_power = "T.e * P.f"
         "#,
@@ -270,7 +271,6 @@ fn signal_outputs() {
         lim = { type = "limiter", input = "e", min = "-0.01 m", max = "0.01 m" }
         norm = { type = "expression", expr = "e / r1" }
         gained = { type = "gain", input = "e", k = "K_bare" }
-        mixed = { type = "expression", expr = "ref + vstep" }
         lut = { type = "table", x = [0, 1], y = [0, 1] }
         [elements]
         M = { type = "MSf", flow = "vstep", domain = "translation" }
@@ -285,7 +285,6 @@ fn signal_outputs() {
         lim = "lim"
         norm = "norm"
         gained = "gained"
-        mixed = "mixed"
         lut = "lut"
         clock = "2 * t"
         "#,
@@ -299,8 +298,6 @@ fn signal_outputs() {
             ("norm", ""),
             // a parameter written as a bare number has no known dimension
             ("gained", "?"),
-            // a length plus a velocity: mixed, so unknown
-            ("mixed", "?"),
             ("lut", "?"),
             ("clock", "s"),
         ],
@@ -357,7 +354,7 @@ fn csv_round_trip_keeps_names_units_and_values() {
         [outputs]
         x = "K.q"
         v = "M.f"
-        ratio = "K.q / (0.1 * K.q + 1e-3)"
+        ratio = "K.q / (0.1 * K.q + 1e-3[m])"
         odd = "K_bare * K.q"
         tiny = "1e-300 * K.q"
         "#,

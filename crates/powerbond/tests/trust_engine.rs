@@ -227,7 +227,7 @@ fn zero_negative_zero_and_subnormal_r_in_conductance_form_are_refused() {
 /// (as a sweep does).
 #[test]
 fn resistance_reaching_zero_in_conductance_form_names_the_element() {
-    let text = FORCED_CONDUCTANCE.replace("RVALUE", "b * max(0, cos(t))");
+    let text = FORCED_CONDUCTANCE.replace("RVALUE", "b * max(0, cos(t / 1[s]))");
     let sys = compile_text(&text).unwrap();
     let r = simulate(&sys, &opts(3.0, 0.01));
     let e = r.error.clone().expect("R reaches 0 at t = pi/2");
@@ -286,7 +286,7 @@ name = "sqrt_of_negative"
 Out = { type = "Sf", flow = "-2", domain = "hydraulic" }
 N   = { type = "0" }
 K   = { type = "C", C = 1.0, q0 = 1.0 }
-Or  = { type = "R", flow = "sqrt(e)" }
+Or  = { type = "R", flow = "1[m^3/s] * sqrt(e / 1[Pa])" }
 
 [bonds]
 a1 = "Out -> N"
@@ -339,7 +339,7 @@ half = { type = "gain", input = "b2.f", k = 0.5 }
 J  = { type = "0", domain = "electrical" }
 C1 = { type = "C", C = "1 F", q0 = "1 C" }
 R1 = { type = "R", R = "1 Ohm" }
-Src = { type = "MSf", flow = "-0.5 * b1.e" }
+Src = { type = "MSf", flow = "-0.5[A/V] * b1.e" }
 
 [bonds]
 b1 = "J -> C1"

@@ -6,36 +6,18 @@
 use std::path::Path;
 
 /// A CSV table of numbers with a `time` first column (time in s, the other columns in
-/// their SI units).
+/// their SI units), read by the one result reader, [`crate::sim::read_csv`] (both header
+/// forms, `time,x` and `time [s],x [m]`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ResultTable {
-    /// Column names, `names[0] == "time"`.
+    /// Column names without units, `names[0] == "time"`.
     pub names: Vec<String>,
+    /// The unit of each column as written in the header (`""` for none).
+    pub units: Vec<String>,
     /// One vector per column, `cols[0]` the time.
     pub cols: Vec<Vec<f64>>,
     /// The file line of each row (1-based).
     pub lines: Vec<usize>,
-}
-
-/// Split a CSV line into trimmed fields (double quotes protect commas, `""` is a quote).
-pub fn split_csv_line(line: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match c {
-            '"' if quoted && chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            '"' => quoted = !quoted,
-            ',' if !quoted => out.push(std::mem::take(&mut cur).trim().to_string()),
-            c => cur.push(c),
-        }
-    }
-    out.push(cur.trim().to_string());
-    out
 }
 
 impl ResultTable {
@@ -49,57 +31,15 @@ impl ResultTable {
 
     /// Read a table from its text; `place` names it in messages.
     pub fn parse(place: &str, text: &str) -> Result<ResultTable, String> {
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
-            .filter(|(_, l)| !l.trim().is_empty());
-        let (hline, header) = lines
-            .next()
-            .ok_or_else(|| format!("{place}: the file is empty"))?;
-        let names = split_csv_line(header.trim_start_matches('\u{feff}'));
-        if names.first().map(String::as_str) != Some("time") {
-            return Err(format!(
-                "{place}: line {hline}: the header must start with a 'time' column (a CSV written by powerbond simulate or run), found '{}'",
-                names.first().cloned().unwrap_or_default()
-            ));
-        }
-        if let Some(k) = names.iter().position(|n| n.is_empty()) {
-            return Err(format!(
-                "{place}: line {hline}: column {} of the header has no name",
-                k + 1
-            ));
-        }
-        let mut cols = vec![Vec::new(); names.len()];
-        let mut line_nos = Vec::new();
-        for (no, line) in lines {
-            let fields = split_csv_line(line);
-            if fields.len() != names.len() {
-                return Err(format!(
-                    "{place}: line {no}: {} fields, but the header has {} ({})",
-                    fields.len(),
-                    names.len(),
-                    names.join(",")
-                ));
-            }
-            for (k, f) in fields.iter().enumerate() {
-                let v: f64 = f.parse().map_err(|_| {
-                    format!(
-                        "{place}: line {no}: column '{}': '{f}' is not a number",
-                        names[k]
-                    )
-                })?;
-                cols[k].push(v);
-            }
-            line_nos.push(no);
-        }
-        if line_nos.is_empty() {
-            return Err(format!("{place}: no data rows after the header"));
-        }
+        let t = crate::sim::read_csv(text).map_err(|e| match e.line {
+            0 => format!("{place}: {}", e.message),
+            n => format!("{place}: line {n}: {}", e.message),
+        })?;
         Ok(ResultTable {
-            names,
-            cols,
-            lines: line_nos,
+            names: t.names,
+            units: t.units,
+            cols: t.columns,
+            lines: t.lines,
         })
     }
 
@@ -161,11 +101,6 @@ pub fn window(t: &[f64], sigs: &[&[f64]], from: f64, to: f64) -> (Vec<f64>, Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn csv_split() {
-        assert_eq!(split_csv_line("a, b,\"c,d\""), vec!["a", "b", "c,d"]);
-    }
 
     #[test]
     fn window_interpolates_the_ends() {

@@ -12,16 +12,18 @@
 
 mod monitor;
 mod newton;
+pub mod output_units;
 mod regular;
 mod resolve;
 mod system;
 
 pub use monitor::MonitorInfo;
+pub use output_units::Unit;
 pub use system::{CausalReport, EnergyColumns, LoopInfo, StrokeInfo, System, TapeSizes};
 
 use crate::causality::{self, CausalBond, CausalNode, EffortSetter, NodeKind, RPreference};
 use crate::expr::{Pool, Var, E};
-use crate::graph::{ElementKind, Model, RLaw, StorageLaw, SymId, SymbolKind};
+use crate::graph::{ElementKind, Loc, Model, RLaw, StorageLaw, SymId, SymbolKind};
 
 /// What can go wrong turning a valid model into equations.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -769,5 +771,39 @@ pub(crate) fn elements_of_symbol(model: &Model, s: SymId) -> Vec<String> {
             .map(|s| s.block.clone())
             .unwrap_or_default()],
         SymbolKind::BlockState(_) => vec![],
+    }
+}
+
+/// The place of a compile error: the declaration of the first element or signal block it
+/// names that has one, else the model's file (or name).
+pub fn compile_error_place(model: &Model, e: &CompileError) -> Loc {
+    for name in e.elements() {
+        let name = name.strip_prefix("bond ").unwrap_or(&name);
+        if let Some(el) = model.elements.iter().find(|x| x.name == name) {
+            if el.loc.line > 0 {
+                return el.loc.clone();
+            }
+        }
+        if let Some(s) = model.signals.iter().find(|s| s.block == name) {
+            if s.loc.line > 0 {
+                return s.loc.clone();
+            }
+        }
+    }
+    model_loc(model)
+}
+
+/// The model's file as a place without a line (its name when it has no file).
+pub fn model_loc(model: &Model) -> Loc {
+    let file = model
+        .elements
+        .first()
+        .map(|e| e.loc.file.clone())
+        .filter(|f| !f.is_empty())
+        .unwrap_or_else(|| model.name.clone());
+    Loc {
+        file,
+        line: 0,
+        col: 0,
     }
 }

@@ -143,8 +143,8 @@ pub struct System {
     rhs: Vec<E>,
     jac_pattern: Vec<(usize, usize)>,
     output_names: Vec<String>,
-    /// Unit of each output column (inferred by [`crate::sim::output_units`]).
-    output_units: Vec<crate::sim::Unit>,
+    /// Unit of each output column (inferred by [`super::output_units`]).
+    output_units: Vec<super::Unit>,
     outputs: Vec<E>,
     roots: Vec<E>,
     time_event_exprs: Vec<E>,
@@ -361,7 +361,7 @@ pub(crate) fn build(
         });
     }
 
-    let output_units = crate::sim::output_units::output_units(model, &output_names, opts.energy);
+    let output_units = super::output_units::output_units(model, &output_names, opts.energy);
 
     // ---- check: every right-hand side only uses states, time, parameters
     for (i, d) in derivs.iter().enumerate() {
@@ -638,8 +638,8 @@ impl System {
     }
 
     /// The unit of each output, parallel to [`System::output_names`] (see
-    /// [`crate::sim::output_units`]: inferred from the model, unknown rather than guessed).
-    pub fn output_units(&self) -> &[crate::sim::Unit] {
+    /// [`super::output_units`]: inferred from the model, unknown rather than guessed).
+    pub fn output_units(&self) -> &[super::Unit] {
         &self.output_units
     }
 

@@ -33,8 +33,8 @@ mod infer;
 pub use infer::{infer, is_plain_number, DimError, Inferred};
 
 use crate::graph::{Domain, Loc, Model};
-use crate::model::{ErrorKind, ModelError, Spanned, Value};
-use crate::model::{ItemSpec, ModelSpec};
+use crate::spec::{ErrorKind, ModelError, Spanned, Value};
+use crate::spec::{ItemSpec, ModelSpec};
 use crate::units::{self, Dimension};
 use std::cell::RefCell;
 use std::collections::HashMap;

@@ -30,7 +30,7 @@ impl ModelSource for FileSource {
         let name = p.display().to_string();
         let bytes = std::fs::read(&p).map_err(|e| {
             ModelError::new(
-                ErrorKind::UnknownName,
+                ErrorKind::Io,
                 Loc {
                     file: name.clone(),
                     line: 0,
@@ -130,7 +130,7 @@ pub fn run_with_progress(
     .map_err(|e| {
         ModelError::new(
             ErrorKind::Expression,
-            crate::error::compile_error_place(&model, &e),
+            crate::compile::compile_error_place(&model, &e),
             e.to_string(),
         )
     })?;

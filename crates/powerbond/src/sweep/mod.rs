@@ -128,14 +128,6 @@ impl SweepError {
             source,
         }
     }
-
-    /// The class of the error (bad input, or the file system).
-    pub fn class(&self) -> crate::error::Class {
-        match self {
-            SweepError::Invalid(_) | SweepError::Model(_) => crate::error::Class::BadInput,
-            SweepError::Io { .. } => crate::error::Class::Io,
-        }
-    }
 }
 
 /// A model source with one model text, shared by the worker threads.

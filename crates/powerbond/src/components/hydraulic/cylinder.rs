@@ -3,7 +3,7 @@
 
 use crate::components::{ComponentDef, Expansion, ParamDef, PortDef, SignalDef};
 use crate::graph::{Domain, Loc};
-use crate::model::{ErrorKind, ModelError, Value};
+use crate::spec::{ErrorKind, ModelError, Value};
 use crate::units::{self, Dimension};
 
 /// `cylinder`: chambers A (cap side) and B (rod side), annular leakage, piston and load
@@ -574,7 +574,7 @@ fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
     ex.output("V_void_B", &void_b);
 
     // Guard rails (warnings): cavitation and the end stops.
-    use crate::monitor::MonitorKind::{Above, Below};
+    use crate::graph::MonitorKind::{Above, Below};
     let near_vap = format!("{p_vap} + 1000[Pa]");
     for (side, c, vv) in [("A", "CA.e", &void_a), ("B", "CB.e", &void_b)] {
         ex.monitor(

@@ -327,7 +327,10 @@ impl Dsu {
 pub(super) fn name_quantities(ctx: &mut Ctx, spec: &ModelSpec) -> Result<(), ModelError> {
     for k in 0..ctx.model.bonds.len() {
         let bond = &ctx.model.bonds[k];
-        let named = spec.bonds.get(k).is_some_and(|b| b.name.as_deref() == Some(&bond.name));
+        let named = spec
+            .bonds
+            .get(k)
+            .is_some_and(|b| b.name.as_deref() == Some(&bond.name));
         for (q, sym) in [("e", bond.e), ("f", bond.f)] {
             let key = format!("{}.{q}", bond.name);
             if ctx.names.contains_key(&key) {
