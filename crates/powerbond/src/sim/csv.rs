@@ -93,9 +93,10 @@ pub fn split_header_field(field: &str) -> (&str, &str) {
     (f, "")
 }
 
-/// One line split at commas outside double quotes (`""` inside quotes is a quote);
-/// fields are trimmed.
-fn split_line(line: &str) -> Vec<String> {
+/// One line split at commas outside double quotes (`""` inside quotes is a quote),
+/// fields as written (not trimmed); the one CSV field splitter of the library (sweep
+/// tables use it too).
+pub fn split_fields(line: &str) -> Vec<String> {
     let mut out = Vec::new();
     let mut cur = String::new();
     let mut quoted = false;
@@ -107,12 +108,20 @@ fn split_line(line: &str) -> Vec<String> {
                 chars.next();
             }
             '"' => quoted = !quoted,
-            ',' if !quoted => out.push(std::mem::take(&mut cur).trim().to_string()),
+            ',' if !quoted => out.push(std::mem::take(&mut cur)),
             c => cur.push(c),
         }
     }
-    out.push(cur.trim().to_string());
+    out.push(cur);
     out
+}
+
+/// [`split_fields`] with each field trimmed.
+fn split_line(line: &str) -> Vec<String> {
+    split_fields(line)
+        .into_iter()
+        .map(|f| f.trim().to_string())
+        .collect()
 }
 
 /// Read a result table written by `powerbond simulate` or `powerbond run` (either

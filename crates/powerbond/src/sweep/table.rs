@@ -20,25 +20,10 @@ pub fn field(s: &str) -> String {
     }
 }
 
-/// Split a CSV line into fields (quotes as written by [`field`]).
+/// Split a CSV line into fields (quotes as written by [`field`]), as
+/// [`crate::sim::csv::split_fields`].
 pub fn split_csv(line: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match c {
-            '"' if quoted && chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            '"' => quoted = !quoted,
-            ',' if !quoted => out.push(std::mem::take(&mut cur)),
-            c => cur.push(c),
-        }
-    }
-    out.push(cur);
-    out
+    crate::sim::csv::split_fields(line)
 }
 /// The column header of a sweep table.
 pub fn columns(params: &[String], metrics: &[String]) -> String {
