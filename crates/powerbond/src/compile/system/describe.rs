@@ -1,0 +1,118 @@
+//! Explanations and printouts of a [`System`]: where a non-finite value comes from,
+//! the state equations as text and LaTeX.
+
+use super::*;
+
+impl System {
+    /// Why the right-hand side is non-finite at `(t, x)`: the first symbol (bond effort or
+    /// flow, stored quantity, signal) whose value is NaN or infinite although every input
+    /// of its law is finite names the element that produced it; the message gives the
+    /// value and its inputs' values (states, bond variables, parameters, `t`). `None`
+    /// when every law is finite there (or only a nonlinear loop's unknowns are not).
+    /// `index` is the state whose derivative the solver found non-finite.
+    pub fn explain_non_finite(&self, t: f64, x: &[f64], index: usize) -> Option<String> {
+        let val = |e: E| -> f64 {
+            self.pool.eval(e, &|v| match v {
+                Var::Time => t,
+                Var::State(i) => x.get(i as usize).copied().unwrap_or(f64::NAN),
+                Var::Param(i) => self.params.get(i as usize).copied().unwrap_or(f64::NAN),
+                Var::Input(_) => 0.0,
+                Var::Unknown(_) | Var::Loop(_) => f64::NAN,
+            })
+        };
+        let uses_loops = |e: E| self.pool.depends_on(e, |v| matches!(v, Var::Loop(_)));
+        let _ = index;
+        for d in &self.diag {
+            if uses_loops(d.value) {
+                continue;
+            }
+            let v = val(d.value);
+            if v.is_finite() {
+                continue;
+            }
+            let mut ins: Vec<String> = Vec::new();
+            let mut all_finite = true;
+            for (name, e) in &d.inputs {
+                let iv = val(*e);
+                all_finite &= iv.is_finite();
+                ins.push(format!("{name} = {}", fmt_value(iv)));
+            }
+            if !all_finite {
+                continue;
+            }
+            for &p in &d.params {
+                let name = self
+                    .param_names
+                    .get(p as usize)
+                    .cloned()
+                    .unwrap_or_default();
+                let pv = self.params.get(p as usize).copied().unwrap_or(f64::NAN);
+                ins.push(format!("{name} = {}", fmt_value(pv)));
+            }
+            let how = if d.eliminated {
+                " (in derivative causality: eliminated by solving the storage equations)"
+            } else {
+                ""
+            };
+            let from = if ins.is_empty() {
+                String::new()
+            } else {
+                format!(" from {}", ins.join(", "))
+            };
+            return Some(format!(
+                "the law of {}{how} gave {} = {}{from}",
+                d.owner,
+                d.name,
+                fmt_value(v)
+            ));
+        }
+        None
+    }
+
+    /// The state equations as text, one per line (`d(x)/dt = ...`), then the outputs.
+    pub fn equations_text(&self) -> String {
+        let mut s = String::new();
+        for (i, f) in self.rhs.iter().enumerate() {
+            s.push_str(&format!(
+                "d({})/dt = {}\n",
+                self.state_names[i],
+                to_text(&self.pool, *f)
+            ));
+        }
+        if !self.outputs.is_empty() {
+            s.push('\n');
+            for (name, e) in self.output_names.iter().zip(&self.outputs) {
+                s.push_str(&format!("{name} = {}\n", to_text(&self.pool, *e)));
+            }
+        }
+        s
+    }
+
+    /// The state equations as a LaTeX `align` environment.
+    pub fn equations_latex(&self) -> String {
+        let mut s = String::from("\\begin{align}\n");
+        let n = self.rhs.len();
+        for (i, f) in self.rhs.iter().enumerate() {
+            let name = latex_name(&self.state_names[i]);
+            s.push_str(&format!(
+                "  \\frac{{d{}}}{{dt}} &= {}{}\n",
+                name,
+                to_latex(&self.pool, *f),
+                if i + 1 < n { " \\\\" } else { "" }
+            ));
+        }
+        s.push_str("\\end{align}\n");
+        s
+    }
+}
+
+/// A value for messages: shortest round-trip text, in exponent form when very large or
+/// small.
+fn fmt_value(v: f64) -> String {
+    crate::solve::fmt_time(v)
+}
+
+fn latex_name(s: &str) -> String {
+    let esc = s.replace('_', "\\_");
+    format!("\\mathrm{{{esc}}}")
+}
