@@ -70,7 +70,8 @@ pub enum Matrix {
 }
 
 impl Matrix {
-    fn name(self) -> &'static str {
+    /// The matrix's letter: `"A"`, `"B"`, `"C"` or `"D"`.
+    pub fn name(self) -> &'static str {
         match self {
             Matrix::A => "A",
             Matrix::B => "B",
@@ -511,7 +512,7 @@ fn num(v: f64, style: NumStyle) -> String {
     }
 }
 
-fn csv_field(s: &str) -> String {
+pub(crate) fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {

@@ -11,6 +11,8 @@
 //!   the experiments.
 //! * [`freq`]: `H(jw) = C (jwI - A)^-1 B + D` on a logarithmic grid ([`bode`]), with refined
 //!   peak, bandwidth, phase crossing, gain and phase margins, poles and SISO zeros.
+//! * [`report`]: the results as text (tables of operating points and matrices, modes,
+//!   the summary of a frequency response, step and tracking metrics) for every front-end.
 //! * [`metrics`]: rise time, settling time, overshoot, steady-state and tracking error of a
 //!   sampled signal.
 //!
@@ -61,6 +63,7 @@ pub mod freq;
 pub mod linearize;
 pub mod metrics;
 pub mod operating;
+pub mod report;
 pub mod table;
 
 pub use freq::{
