@@ -82,21 +82,7 @@ pub fn simulation(
         )
         .into());
     }
-    let cols: Vec<Vec<f64>> = (0..result.names.len())
-        .map(|k| result.rows.iter().map(|r| r[k]).collect())
-        .collect();
-    let signals: Vec<plot::Signal<'_>> = result
-        .names
-        .iter()
-        .zip(&result.units)
-        .zip(&cols)
-        .map(|((name, unit), values)| plot::Signal {
-            name,
-            unit: unit.symbol(),
-            values,
-        })
-        .collect();
-    let fig = plot::time_panels(title, &result.t, &signals);
+    let fig = plot::result_panels(title, result);
     write(&fig, path, format)
 }
 

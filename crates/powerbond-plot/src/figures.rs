@@ -134,6 +134,26 @@ pub fn time_panels(title: &str, t: &[f64], signals: &[Signal<'_>]) -> Figure {
     })
 }
 
+/// Every output of a simulation result against time, one panel per unit (its
+/// [`units`](SimResult::units)), as [`time_panels`] draws them.
+pub fn result_panels(title: &str, result: &SimResult) -> Figure {
+    let cols: Vec<Vec<f64>> = (0..result.names.len())
+        .map(|k| result.rows.iter().map(|r| r[k]).collect())
+        .collect();
+    let signals: Vec<Signal<'_>> = result
+        .names
+        .iter()
+        .zip(&result.units)
+        .zip(&cols)
+        .map(|((name, unit), values)| Signal {
+            name,
+            unit: unit.symbol(),
+            values,
+        })
+        .collect();
+    time_panels(title, &result.t, &signals)
+}
+
 /// Stacked panels of the given signal groups against time `t` (s), each with an optional
 /// label (see [`time_panels`] for the labels made from units).
 pub fn signal_panels(title: &str, t: &[f64], panels: &[LabelledPanel<'_>]) -> Figure {

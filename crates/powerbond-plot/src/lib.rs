@@ -28,7 +28,9 @@
 //! plotters drawing, `output.rs` PNG/SVG rendering and writing.
 
 mod figures;
-pub use figures::{experiment_figure, quantity_name, signal_panels, time_panels, tracking, Signal};
+pub use figures::{
+    experiment_figure, quantity_name, result_panels, signal_panels, time_panels, tracking, Signal,
+};
 
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::Shift;
