@@ -20,13 +20,14 @@ pub enum Error {
     Model(#[from] ModelError),
     /// Deriving the equations failed; `loc` is the declaration of the element or signal
     /// block the error is about (the model's file when none is named).
-    #[error("{loc}: {source}")]
+    /// (The message includes the compile error's, so it is not also given as the
+    /// [`source`](std::error::Error::source): a chain printer would repeat it.)
+    #[error("{loc}: {error}")]
     Compile {
         /// Where.
         loc: Loc,
         /// What (boxed: a compile error is large).
-        #[source]
-        source: Box<CompileError>,
+        error: Box<CompileError>,
     },
     /// Solver options that cannot run (an end time before the start, a zero interval, ...).
     #[error(transparent)]
@@ -69,7 +70,7 @@ impl Error {
     pub fn class(&self) -> Class {
         match self {
             Error::Model(e) => model_class(e),
-            Error::Compile { source, .. } => match **source {
+            Error::Compile { error, .. } => match **error {
                 CompileError::Internal(_) => Class::Io,
                 _ => Class::BadInput,
             },
@@ -99,7 +100,19 @@ impl Error {
     pub fn compile(model: &Model, source: CompileError) -> Error {
         Error::Compile {
             loc: compile_error_place(model, &source),
-            source: Box::new(source),
+            error: Box::new(source),
+        }
+    }
+}
+
+impl From<CompileError> for Error {
+    /// A compile error at the place it carries ([`CompileError::loc`]; `<model>` for the
+    /// errors without one, an unknown input or an internal error). [`Error::compile`]
+    /// names the model's file for those.
+    fn from(source: CompileError) -> Error {
+        Error::Compile {
+            loc: source.loc().cloned().unwrap_or_default(),
+            error: Box::new(source),
         }
     }
 }

@@ -402,7 +402,9 @@ fn compile_or_count(
             tally.borrow_mut().derivative += sys.report.derivative.len();
             Ok(Some(sys))
         }
-        Err(CompileError::Causality(CausalityError::Conflict { .. })) => {
+        Err(CompileError::Causality { error, .. })
+            if matches!(*error, CausalityError::Conflict { .. }) =>
+        {
             prop_assert!(
                 !any_valid(g),
                 "a conflict was reported but a valid causality exists"
@@ -482,7 +484,7 @@ fn causality_assignment_obeys_the_rules() {
         let model = model_of(&g).map_err(TestCaseError::fail)?;
         let compiled = compile(&model, &CompileOptions::default());
         prop_assert_eq!(
-            matches!(compiled, Err(CompileError::Causality(_))),
+            matches!(compiled, Err(CompileError::Causality { .. })),
             !valid,
             "compile and brute force disagree: {:?}",
             compiled.err()

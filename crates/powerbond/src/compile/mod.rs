@@ -10,6 +10,7 @@
 //! are linear and are eliminated the same way, which leaves one state with the
 //! combined parameter (m1 + m2, J1 + r^2 J2, C1 + C2, L + K^2 C).
 
+mod error;
 mod monitor;
 mod newton;
 pub mod output_units;
@@ -17,124 +18,16 @@ mod regular;
 mod resolve;
 mod system;
 
+use error::causality_names;
+pub use error::{compile_error_place, model_loc, CompileError};
+pub(crate) use error::{decl_loc, elements_of_symbol};
 pub use monitor::MonitorInfo;
 pub use output_units::Unit;
 pub use system::{CausalReport, EnergyColumns, LoopInfo, StrokeInfo, System, TapeSizes};
 
 use crate::causality::{self, CausalBond, CausalNode, EffortSetter, NodeKind, RPreference};
 use crate::expr::{Pool, Var, E};
-use crate::graph::{ElementKind, Loc, Model, RLaw, StorageLaw, SymId, SymbolKind};
-
-/// What can go wrong turning a valid model into equations.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum CompileError {
-    /// Causality could not be assigned.
-    #[error("causality: {0}")]
-    Causality(#[from] causality::CausalityError),
-    /// A storage element in derivative causality whose law is not linear.
-    #[error("element '{element}' ends in derivative causality, but its law is not linear with a constant parameter, so it cannot be eliminated; {hint}")]
-    DerivativeNonlinear {
-        /// Element name.
-        element: String,
-        /// What to change.
-        hint: String,
-    },
-    /// An algebraic loop that is not linear in its unknowns (no Newton solver for it).
-    #[error("nonlinear algebraic loop through {}: unknowns {}; the loop cannot be solved explicitly (add a small storage element to break it, or write the law in the other causal form)", elements.join(", "), unknowns.join(", "))]
-    NonlinearLoop {
-        /// Unknown symbols of the loop.
-        unknowns: Vec<String>,
-        /// Elements on the loop.
-        elements: Vec<String>,
-    },
-    /// An input name (for linearisation) that is no source, signal or parameter.
-    #[error("unknown input '{name}': an input is a source element (Se, Sf), a signal block or a parameter; the model has {known}")]
-    UnknownInput {
-        /// The name given.
-        name: String,
-        /// What the model has.
-        known: String,
-    },
-    /// A linear loop whose matrix is singular.
-    #[error("the algebraic loop through {} is singular (its equations do not determine {})", elements.join(", "), unknowns.join(", "))]
-    SingularLoop {
-        /// Unknown symbols of the loop.
-        unknowns: Vec<String>,
-        /// Elements on the loop.
-        elements: Vec<String>,
-    },
-    /// Signal blocks that feed each other without a state in between.
-    #[error("signal blocks form a cycle without a state (algebraic loop of signals): {}", blocks.join(" -> "))]
-    SignalLoop {
-        /// Blocks on the cycle.
-        blocks: Vec<String>,
-    },
-    /// An initial state that evaluates to NaN or infinity (e.g. `q0 = "1 / z"` with `z = 0`).
-    #[error("the initial value of the state {state} is {value}: it must be finite (check the initial-value field of its element and the parameters it uses)")]
-    NonFiniteInitial {
-        /// State name (`element.q`, `element.p`, ...).
-        state: String,
-        /// The value.
-        value: f64,
-    },
-    /// A linear resistor whose resistance is zero (or subnormal) at the parameter values
-    /// but whose causality the graph forces into the conductance form `f = e / R`: no
-    /// causal assignment keeps it regular.
-    #[error("resistor '{element}' has R = {value:e}, but the bond graph forces it to set the flow (f = e / R), which divides by zero; no regular causality exists: give it a non-zero resistance or connect it where it can set the effort (e = R f)")]
-    ZeroResistance {
-        /// Element name.
-        element: String,
-        /// Its resistance at the parameter values.
-        value: f64,
-    },
-    /// An internal inconsistency (a bug): please report it.
-    #[error("internal error: {0}")]
-    Internal(String),
-}
-
-impl CompileError {
-    /// The elements (or signal blocks) the error is about, most relevant first.
-    pub fn elements(&self) -> Vec<String> {
-        use causality::{CausalityError as C, ConflictSite};
-        let site = |s: &ConflictSite| match s {
-            ConflictSite::Node { name, .. } => vec![name.clone()],
-            ConflictSite::Bond { .. } => vec![],
-        };
-        match self {
-            CompileError::Causality(c) => match c {
-                C::Conflict {
-                    site: s, elements, ..
-                } => {
-                    let mut v = elements.clone();
-                    v.extend(site(s));
-                    v
-                }
-                C::BadArity { node, .. } => vec![node.clone()],
-                C::SelfLoop { node, .. } => vec![node.clone()],
-                C::BadBondEnd { .. } => vec![],
-                C::Unassignable {
-                    element, elements, ..
-                } => {
-                    let mut v = vec![element.clone()];
-                    v.extend(elements.iter().cloned());
-                    v
-                }
-            },
-            CompileError::DerivativeNonlinear { element, .. } => {
-                element.split(", ").map(str::to_string).collect()
-            }
-            CompileError::NonlinearLoop { elements, .. }
-            | CompileError::SingularLoop { elements, .. } => elements.clone(),
-            CompileError::SignalLoop { blocks } => blocks.clone(),
-            CompileError::NonFiniteInitial { state, .. } => {
-                let el = state.rsplit_once('.').map_or(state.as_str(), |(e, _)| e);
-                vec![el.to_string(), state.clone()]
-            }
-            CompileError::ZeroResistance { element, .. } => vec![element.clone()],
-            CompileError::UnknownInput { .. } | CompileError::Internal(_) => vec![],
-        }
-    }
-}
+use crate::graph::{ElementKind, Model, RLaw, StorageLaw, SymId, SymbolKind};
 
 /// Options of [`compile`].
 #[derive(Clone, Debug, Default)]
@@ -192,7 +85,10 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
             to: b.to,
         })
         .collect();
-    let caus = causality::assign(&nodes, &bonds)?;
+    let caus = causality::assign(&nodes, &bonds).map_err(|error| CompileError::Causality {
+        loc: decl_loc(model, &causality_names(&error)),
+        error: Box::new(error),
+    })?;
     // Does element `el` set the effort of bond `b`?
     let sets_effort = |b: usize, el: usize| -> bool {
         let bond = &model.bonds[b];
@@ -282,6 +178,7 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                         return Err(CompileError::DerivativeNonlinear {
                             element: e.name.clone(),
                             hint: "give it a linear law (C or I) or add a compliance/inertia that takes the integral causality".into(),
+                            loc: decl_loc(model, &[&e.name]),
                         });
                     };
                     if pool.depends_on(*p, |v| !matches!(v, Var::Param(_))) {
@@ -289,6 +186,7 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                             element: e.name.clone(),
                             hint: "its parameter is modulated (depends on signals or states)"
                                 .into(),
+                            loc: decl_loc(model, &[&e.name]),
                         });
                     }
                     // C: receives effort e_b, outputs f_local = C de/dt -> unknown f_b.
@@ -327,6 +225,7 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                                 return Err(CompileError::ZeroResistance {
                                     element: e.name.clone(),
                                     value,
+                                    loc: decl_loc(model, &[&e.name]),
                                 });
                             }
                         }
@@ -752,58 +651,4 @@ pub(crate) struct DerivUnknown {
     pub out_sign: f64,
     /// Element index.
     pub element: usize,
-}
-
-/// Names of the elements a symbol belongs to (for messages).
-pub(crate) fn elements_of_symbol(model: &Model, s: SymId) -> Vec<String> {
-    match model.symbols[s as usize].kind {
-        SymbolKind::Effort(b) | SymbolKind::Flow(b) => {
-            let bond = &model.bonds[b];
-            vec![
-                model.elements[bond.from].name.clone(),
-                model.elements[bond.to].name.clone(),
-            ]
-        }
-        SymbolKind::Stored(el) => vec![model.elements[el].name.clone()],
-        SymbolKind::Signal(k) => vec![model
-            .signals
-            .get(k)
-            .map(|s| s.block.clone())
-            .unwrap_or_default()],
-        SymbolKind::BlockState(_) => vec![],
-    }
-}
-
-/// The place of a compile error: the declaration of the first element or signal block it
-/// names that has one, else the model's file (or name).
-pub fn compile_error_place(model: &Model, e: &CompileError) -> Loc {
-    for name in e.elements() {
-        let name = name.strip_prefix("bond ").unwrap_or(&name);
-        if let Some(el) = model.elements.iter().find(|x| x.name == name) {
-            if el.loc.line > 0 {
-                return el.loc.clone();
-            }
-        }
-        if let Some(s) = model.signals.iter().find(|s| s.block == name) {
-            if s.loc.line > 0 {
-                return s.loc.clone();
-            }
-        }
-    }
-    model_loc(model)
-}
-
-/// The model's file as a place without a line (its name when it has no file).
-pub fn model_loc(model: &Model) -> Loc {
-    let file = model
-        .elements
-        .first()
-        .map(|e| e.loc.file.clone())
-        .filter(|f| !f.is_empty())
-        .unwrap_or_else(|| model.name.clone());
-    Loc {
-        file,
-        line: 0,
-        col: 0,
-    }
 }

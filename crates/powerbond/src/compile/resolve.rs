@@ -1,6 +1,6 @@
 //! Resolving symbols into expressions of states, time and parameters.
 
-use super::{elements_of_symbol, CompileError, DerivUnknown, StateDef};
+use super::{decl_loc, elements_of_symbol, CompileError, DerivUnknown, StateDef};
 use crate::compile::system::LoopInfo;
 use crate::expr::{Pool, Var, E};
 use crate::graph::{Model, SymbolKind};
@@ -129,7 +129,8 @@ impl<'a> Resolver<'a> {
             if let Some(first) = blocks.first().cloned() {
                 blocks.push(first);
             }
-            return Err(CompileError::SignalLoop { blocks });
+            let loc = decl_loc(self.model, &blocks);
+            return Err(CompileError::SignalLoop { blocks, loc });
         }
         let in_comp: std::collections::HashSet<usize> = comp.iter().copied().collect();
         let (tears, order) = tear(comp, adj, &in_comp);
@@ -193,6 +194,7 @@ impl<'a> Resolver<'a> {
                 return Err(CompileError::SingularLoop {
                     unknowns: names.clone(),
                     elements: elements.clone(),
+                    loc: decl_loc(self.model, &elements),
                 })
             }
         };
@@ -252,6 +254,7 @@ impl<'a> Resolver<'a> {
                         element: el.name.clone(),
                         hint: "what it receives depends on another element in derivative causality"
                             .into(),
+                        loc: decl_loc(self.model, &[&el.name]),
                     });
                 }
                 // dg/dt = sum_j dg/dx_j F_j + dg/dt|explicit
@@ -283,10 +286,12 @@ impl<'a> Resolver<'a> {
                     LinErr::Nonlinear => CompileError::DerivativeNonlinear {
                         element: names.join(", "),
                         hint: "the equations of the elements in derivative causality are not linear in their outputs".into(),
+                        loc: decl_loc(self.model, &names),
                     },
                     LinErr::Singular => CompileError::SingularLoop {
                         unknowns: names.clone(),
                         elements: names.clone(),
+                        loc: decl_loc(self.model, &names),
                     },
                 }
             })?;

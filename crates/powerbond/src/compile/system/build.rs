@@ -381,9 +381,13 @@ pub(crate) fn build(
     };
     sys.apply_params();
     if let Some(i) = sys.x0.iter().position(|v| !v.is_finite()) {
+        let state = sys.state_names[i].clone();
+        let el = state.rsplit_once('.').map_or(state.as_str(), |(e, _)| e);
+        let loc = crate::compile::decl_loc(model, &[el, state.as_str()]);
         return Err(CompileError::NonFiniteInitial {
-            state: sys.state_names[i].clone(),
+            state,
             value: sys.x0[i],
+            loc,
         });
     }
     Ok(sys)
