@@ -276,14 +276,9 @@ impl fmt::Display for PlotError {
     }
 }
 
-impl std::error::Error for PlotError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            PlotError::Io { source, .. } => Some(source),
-            _ => None,
-        }
-    }
-}
+/// The I/O error of [`PlotError::Io`] is part of the message, so it is not also given as
+/// the `source` (a chain printer such as anyhow's `{:#}` would repeat it).
+impl std::error::Error for PlotError {}
 
 fn draw_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> PlotError {
     PlotError::Draw(e.to_string())
