@@ -68,28 +68,32 @@
 //! The same model as a file is `examples/verification/rc_discharge.toml`;
 //! [`model::load`] and [`model::load_str`] read files and texts.
 //!
-//! # The short way: load, set a parameter, simulate, read a column
+//! # The short way: load, set a parameter, simulate, read a column with its unit
 //!
 //! The crate root re-exports what a user needs ([`load`], [`ModelSpec`], [`System`],
 //! [`solver_options`], [`simulate`], [`SimResult`], [`Error`], ...). The RC circuit of
 //! `examples/verification/rc_discharge.toml` (R = 1 Ω, C = 1 F) with R set to 2 Ω: the
-//! time constant becomes R C = 2 s, so the voltage after 2 s is `v(0) / e`. Every stage's
-//! error converts into [`Error`] with `?` (compile errors through
-//! [`error::compile_placed`], which gives them the place of the element they name):
+//! time constant becomes R C = 2 s, so the voltage after 2 s is `v(0) / e`. Every output
+//! carries its unit ([`SimResult::unit`], inferred from the model: `v` is the capacitor's
+//! effort, a voltage). Every stage's error converts into [`Error`] with `?`; a compile
+//! error keeps the file:line:column of the element it is about.
 //!
 //! ```
 //! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/verification/rc_discharge.toml");
 //! let mut spec = powerbond::model::read_model_file(std::path::Path::new(path))?;
 //! spec.set("R", "2 Ohm");
 //! let model = powerbond::model::build(&spec)?;
-//! let sys = powerbond::error::compile_placed(&model, &powerbond::CompileOptions::default())?;
+//! let sys = powerbond::compile::compile(&model, &powerbond::CompileOptions::default())?;
 //! let overrides = powerbond::SimOverrides { t_end: Some(2.0), ..Default::default() };
 //! let opts = powerbond::solver_options(&model, &sys, &overrides)?;
 //! let result: powerbond::SimResult = powerbond::simulate(&sys, &opts);
 //! assert!(result.error.is_none());
 //! let v = result.column("v").expect("the model has an output v");
+//! let unit = result.unit("v").expect("every output has a unit");
+//! assert_eq!(unit.symbol(), "V");
 //! let (v0, v2) = (v[0], *v.last().unwrap());
 //! assert!((v2 / v0 - (-1f64).exp()).abs() < 1e-4, "v(2 s) / v(0) = {}", v2 / v0);
+//! println!("v(2 s) = {v2} {}", unit.symbol());
 //! # Ok::<(), powerbond::Error>(())
 //! ```
 
