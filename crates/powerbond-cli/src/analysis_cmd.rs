@@ -460,7 +460,6 @@ pub fn metrics(a: MetricsArgs) -> Result<(), Failure> {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use powerbond::analysis::fmt_num;
 
     #[test]
