@@ -1,4 +1,17 @@
 //! Dimension inference of one expression string (the grammar of [`crate::expr::parse`]).
+//!
+//! Why a lexer and parser of its own rather than a walk over the IR that
+//! [`crate::expr::parse`] builds: that parser has no syntax tree, it writes straight
+//! into the hash-consed [`Pool`](crate::expr::Pool), which converts `70[bar]` to the
+//! number 7e6 (the unit is gone), folds constants (`2 * 3[mm]`), shares equal
+//! sub-expressions between laws and keeps no byte offsets, so neither the units the
+//! check compares nor the `file:line:col` of the offending operator survive into the IR.
+//! Checking needs both. The grammar is the same (every law of every example model goes
+//! through both parsers in `tests/dims_check.rs`, `every_example`); the way to one parser is a syntax tree with spans and unit
+//! annotations that `expr::parse` lowers into the IR and this module walks.
+//! [`crate::compile::output_units`] infers the unit of an output *from the IR* (after
+//! components are expanded and signals resolved), with the same dimension rules, and
+//! reports `Unknown` where a bare-number parameter gives no dimension.
 
 use super::Dim;
 use crate::units;
