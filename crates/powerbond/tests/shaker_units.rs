@@ -40,4 +40,3 @@ fn every_output_of_the_step_scenario_has_a_known_unit() {
     }
     assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
-
