@@ -300,7 +300,7 @@ fn docs_errors_md_covers_every_error_kind() {
     let mut missing = Vec::new();
     for (file, name) in [
         ("spec/error.rs", "ErrorKind"),
-        ("compile/mod.rs", "CompileError"),
+        ("compile/error.rs", "CompileError"),
         ("causality/mod.rs", "CausalityError"),
         ("units/mod.rs", "UnitError"),
         ("solve/mod.rs", "SolveError"),
