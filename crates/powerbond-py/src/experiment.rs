@@ -468,7 +468,10 @@ pub fn sweep(
         })?;
         Ok::<_, powerbond::sweep::SweepError>((sw, out))
     });
-    let (sw, out) = outcome.map_err(|e| lib_error(py, powerbond::Error::Sweep(e)))?;
+    let (sw, out) = outcome.map_err(|e| match e {
+        powerbond::sweep::SweepError::Model(m) => model_error_of(py, &m, &set),
+        e => lib_error(py, powerbond::Error::Sweep(e)),
+    })?;
     if let Some(e) = callback_error
         .into_inner()
         .unwrap_or_else(|p| p.into_inner())

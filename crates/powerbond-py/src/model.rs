@@ -95,7 +95,8 @@ pub struct Causality {
     pub loops: Vec<Py<Loop>>,
     /// The assignment procedure step by step.
     pub steps: Vec<String>,
-    text: String,
+    /// The report as `powerbond causality` prints it (the same as `str()`).
+    pub text: String,
 }
 
 #[pymethods]

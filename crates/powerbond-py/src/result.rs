@@ -27,7 +27,8 @@ pub struct Warning {
     pub extreme: f64,
     /// The limit at that instant.
     pub limit: f64,
-    text: String,
+    /// The line `powerbond simulate` prints (the same as `str()`).
+    pub text: String,
 }
 
 #[pymethods]

@@ -80,6 +80,15 @@ def test_sweep_equals_the_cli_table(cli, tmp_path):
     assert again.table == ours.table
 
 
+def test_monte_carlo_sweep_equals_the_cli_table(cli, tmp_path):
+    rel = MSD_SWEEP.relative_to(ROOT)
+    cli("sweep", rel, "--vary", "b~uniform(4,8)", "--samples", "3", "--seed", "7", "-o", tmp_path, "--no-plots", "--quiet")
+    ours = pb.sweep(str(rel), vary={"b": "~uniform(4,8)"}, samples=3, seed=7, progress=False)
+    assert ours.table == (tmp_path / "sweep.csv").read_text()
+    b = ours.column("b")
+    assert len(b) == 3 and ((4 <= b) & (b <= 8)).all()
+
+
 def test_sweep_overshoot_follows_the_damping_ratio():
     pd = pytest.importorskip("pandas")
     res = pb.sweep(MSD_SWEEP, vary={"b": [4.0, 8.0]}, progress=False)

@@ -98,7 +98,8 @@ def sweep(
     if isinstance(callback, _progress._Line):
         import sys
 
-        if not sys.stderr.isatty():
+        # a terminal, or a notebook (its output area redraws the line)
+        if not (sys.stderr.isatty() or "ipykernel" in sys.modules):
             callback = None
     try:
         return _powerbond.sweep(

@@ -76,6 +76,8 @@ class Causality:
     loops: List[Loop]
     #: The assignment procedure step by step.
     steps: List[str]
+    #: The report as ``powerbond causality`` prints it (the same as ``str()``).
+    text: str
 
 class Warning:
     """A guard-rail warning of a run (a monitor that held, the energy balance); not a
@@ -97,6 +99,8 @@ class Warning:
     extreme: float
     #: The limit at that instant.
     limit: float
+    #: The line ``powerbond simulate`` prints (the same as ``str()``).
+    text: str
 
 class SimResult:
     """The outputs of a simulation as numpy arrays, made once from the solver's output:
@@ -320,7 +324,8 @@ class Model:
     ) -> SimResult:
         """Simulate (``powerbond simulate``). Arguments left at None take the model's
         ``[simulation]`` values: ``t_end``, ``dt_out`` (s); ``solver`` ("auto", "bdf",
-        "esdirk34", "tr-bdf2", "tsit45", "rk4:H", ...); ``rtol``; ``atol`` (a number or
+        "esdirk", "tr-bdf2", "explicit" (or "rk45", "tsit45"), "fixed-rosenbrock:H",
+        "rk4:H" with the fixed step H in s); ``rtol``; ``atol`` (a number or
         "nominal"); ``energy`` adds the energy columns; ``wall_clock_limit`` (s) and
         ``max_steps`` stop long runs. ``params`` override parameters (numbers in SI units,
         strings with a unit such as "210 bar", or expressions).
