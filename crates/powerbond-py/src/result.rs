@@ -52,7 +52,6 @@ pub struct SimResult {
     values: Py<PyArray2<f64>>,
     states: Py<PyArray2<f64>>,
     stats: powerbond::solve::SolverStats,
-    stats_text: String,
     warnings: Vec<Py<Warning>>,
     error: Option<String>,
     method: String,
@@ -107,7 +106,6 @@ impl SimResult {
                 .map(|u| (!u.is_unknown()).then(|| u.symbol().to_string()))
                 .collect(),
             state_names: Vec::new(),
-            stats_text: r.stats.to_string(),
             stats: r.stats.clone(),
             error: r.error.as_ref().map(|e| e.to_string()),
             method: r.method.to_string(),
@@ -202,7 +200,7 @@ impl SimResult {
         d.set_item("lu_factorizations", s.lu_factorizations)?;
         d.set_item("events", s.events)?;
         d.set_item("restarts", s.restarts)?;
-        d.set_item("text", self.stats_text.clone())?;
+        d.set_item("text", self.stats.to_string())?;
         Ok(d)
     }
 
