@@ -169,7 +169,8 @@ impl SimResult {
         self.states.bind(py).clone()
     }
 
-    /// State names (the rows of `states`).
+    /// State names (the rows of `states`; empty for an experiment's result, whose states
+    /// the experiment runner does not name).
     #[getter]
     fn state_names(&self) -> Vec<String> {
         self.state_names.clone()

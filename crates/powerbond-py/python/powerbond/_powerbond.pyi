@@ -118,7 +118,8 @@ class SimResult:
     #: The states, shape (len(state_names), len(time)), SI units.
     @property
     def states(self) -> FloatArray: ...
-    #: State names (the rows of ``states``).
+    #: State names (the rows of ``states``; empty for an experiment's result, whose
+    #: states are not named by the experiment runner).
     @property
     def state_names(self) -> List[str]: ...
     #: Unit of each output and of ``time``: a symbol ("m", "Pa"), "" when dimensionless,
