@@ -145,3 +145,15 @@ def test_with_params_and_loads():
     m2 = m.with_params({"R": "3 Ohm"})
     assert m2.parameters["R"].value == 3.0
     assert m.parameters["R"].value == 1.0
+
+
+def test_params_may_be_expressions_and_keep_the_dimension_checks():
+    m = pb.load(RC)
+    a = m.simulate(t_end=1.0, params={"R": "1 + 1"})
+    b = m.simulate(t_end=1.0, params={"R": 2.0})
+    assert np.array_equal(a.values, b.values)
+    assert a.last("v") == pytest.approx(math.exp(-0.5), rel=1e-7)  # R C = 2 s
+    # R = 4 C is a capacitance: the model's dimension check rejects it, with the place
+    with pytest.raises(pb.ModelError, match="'R' is capacitance") as info:
+        m.simulate(params={"R": "4 * C"})
+    assert info.value.kind == "unit" and info.value.line is not None
