@@ -11,6 +11,11 @@
 Run from the repository root after ``bash crates/powerbond-py/setup.sh``:
 
     target/pyenv/bin/python crates/powerbond-py/bench/overhead.py [RUNS]
+    target/pyenv/bin/python crates/powerbond-py/bench/overhead.py --callgrind
+
+``--callgrind`` counts instructions instead of seconds (valgrind's callgrind: the same
+count whatever else the machine is doing): both loops at 10 and 210 runs, the
+difference divided by 200 is the cost of one run, Python's over Rust's the ratio.
 """
 
 import pathlib
@@ -47,7 +52,47 @@ def python_loop(runs: int):
     return (time.perf_counter() - start) / runs, last
 
 
+def _callgrind(cmd) -> int:
+    import re
+    import tempfile
+
+    with tempfile.NamedTemporaryFile(suffix=".cg") as f:
+        err = subprocess.run(
+            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={f.name}", *cmd],
+            cwd=ROOT, capture_output=True, text=True, check=True,
+        ).stderr
+    return int(re.search(r"Collected : (\d+)", err).group(1))
+
+
+LOOP = """
+import sys, powerbond as pb
+c = pb.load("examples/verification/rc_discharge.toml").compile()
+for i in range(int(sys.argv[1])):
+    r = c.simulate(params={"R": 1.0 + i * 1e-3})
+    last = r["v"][-1]
+"""
+
+
+def callgrind() -> None:
+    subprocess.run(
+        ["cargo", "build", "--release", "--quiet", "-p", "powerbond", "--example", "rc_overhead"],
+        cwd=ROOT, check=True,
+    )
+    exe = ROOT / "target" / "release" / "examples" / "rc_overhead"
+    per = {}
+    for name, cmd in [("rust", [str(exe)]), ("python", [sys.executable, "-c", LOOP])]:
+        lo, hi = (_callgrind(cmd + [str(n)]) for n in (10, 210))
+        per[name] = (hi - lo) / 200
+    print(
+        f"RC, instructions per compiled run: Rust {per['rust'] / 1e6:.3f} M, "
+        f"Python {per['python'] / 1e6:.3f} M, ratio {per['python'] / per['rust']:.3f}"
+    )
+
+
 def main() -> None:
+    if sys.argv[1:] == ["--callgrind"]:
+        callgrind()
+        return
     runs = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
     # best of three of each, alternating, against the noise of a shared machine
     rust, py = [], []

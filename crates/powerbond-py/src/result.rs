@@ -50,7 +50,9 @@ pub struct SimResult {
     state_names: Vec<String>,
     time: Py<PyArray1<f64>>,
     values: Py<PyArray2<f64>>,
-    states: Py<PyArray2<f64>>,
+    /// The states per instant, made into an array when first asked for.
+    raw_states: Vec<Vec<f64>>,
+    states: std::sync::OnceLock<Py<PyArray2<f64>>>,
     stats: powerbond::solve::SolverStats,
     warnings: Vec<Py<Warning>>,
     error: Option<String>,
@@ -79,8 +81,6 @@ impl SimResult {
     pub fn new(py: Python<'_>, r: powerbond::SimResult, model: &str) -> PyResult<SimResult> {
         let n = r.t.len();
         let values = block(py, r.names.len(), n, |k, i| r.rows[i][k])?;
-        let n_states = r.states.first().map_or(0, Vec::len);
-        let states = block(py, n_states, n, |k, i| r.states[i][k])?;
         let mut warnings = Vec::new();
         for w in &r.warnings {
             warnings.push(Py::new(
@@ -112,7 +112,8 @@ impl SimResult {
             names: r.names,
             time: PyArray1::from_vec(py, r.t).unbind(),
             values: values.unbind(),
-            states: states.unbind(),
+            raw_states: r.states,
+            states: std::sync::OnceLock::new(),
             warnings,
             model: model.to_string(),
         })
@@ -165,8 +166,14 @@ impl SimResult {
 
     /// The states as a `(len(state_names), len(time))` array (SI units).
     #[getter]
-    fn states<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        self.states.bind(py).clone()
+    fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        if let Some(s) = self.states.get() {
+            return Ok(s.bind(py).clone());
+        }
+        let n_states = self.raw_states.first().map_or(self.state_names.len(), Vec::len);
+        let made = block(py, n_states, self.n, |k, i| self.raw_states[i][k])?.unbind();
+        let s = self.states.get_or_init(|| made);
+        Ok(s.bind(py).clone())
     }
 
     /// State names (the rows of `states`; empty for an experiment's result, whose states
