@@ -170,7 +170,10 @@ impl SimResult {
         if let Some(s) = self.states.get() {
             return Ok(s.bind(py).clone());
         }
-        let n_states = self.raw_states.first().map_or(self.state_names.len(), Vec::len);
+        let n_states = self
+            .raw_states
+            .first()
+            .map_or(self.state_names.len(), Vec::len);
         let made = block(py, n_states, self.n, |k, i| self.raw_states[i][k])?.unbind();
         let s = self.states.get_or_init(|| made);
         Ok(s.bind(py).clone())
