@@ -108,7 +108,8 @@ pub fn csv(a: PlotArgs) -> Result<(), Failure> {
         .unwrap_or_else(|| a.file.with_extension("png"));
     let format = image_format(&out, "--out")?;
     let place = a.file.display().to_string();
-    let bytes = std::fs::read(&a.file).map_err(|e| bad_input(anyhow!("reading {place}: {e}")))?;
+    let bytes = powerbond::io::read_bounded(&a.file, powerbond::io::MAX_TABLE_BYTES)
+        .map_err(|e| bad_input(anyhow!("reading {e}")))?;
     let text = std::str::from_utf8(&bytes)
         .map_err(|e| bad_input(anyhow!("{place}: not UTF-8 text ({e})")))?;
     let table = powerbond::sim::read_csv(text).map_err(|e| bad_input(anyhow!("{place}: {e}")))?;

@@ -112,8 +112,9 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
         return Err(bad("--jobs must be at least 1".into()));
     }
     // The experiment's text is part of the sweep id.
-    let exp_bytes = std::fs::read(&a.experiment)
-        .with_context(|| format!("reading {}", a.experiment.display()))?;
+    let exp_bytes =
+        powerbond::io::read_bounded(&a.experiment, powerbond::model::MAX_FILE_BYTES as u64)
+            .map_err(|e| bad_input(anyhow!("reading {e}")))?;
     let exp_text = String::from_utf8_lossy(&exp_bytes);
     let sw = Sweep::new(SweepSpec {
         experiment_path: a.experiment.display().to_string(),
@@ -313,9 +314,8 @@ fn draw_plot(t: &Table, metric: &str, param: &str, dir: &Path) -> anyhow::Result
 pub fn merge(a: MergeArgs) -> Result<(), Failure> {
     let mut tables = Vec::new();
     for f in &a.tables {
-        let text = std::fs::read_to_string(f)
-            .with_context(|| format!("reading {}", f.display()))
-            .map_err(bad_input)?;
+        let text = powerbond::io::read_text_bounded(f, powerbond::io::MAX_TABLE_BYTES)
+            .map_err(|e| bad_input(anyhow!("reading {e}")))?;
         let t = Table::parse(&text, f).map_err(sweep_failure)?;
         tables.push((t, f.display().to_string()));
     }

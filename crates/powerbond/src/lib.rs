@@ -103,6 +103,7 @@ pub mod error;
 pub mod experiment;
 pub mod expr;
 pub mod graph;
+pub mod io;
 pub mod model;
 pub mod monitor;
 pub mod sim;

@@ -23,7 +23,8 @@ pub struct ResultTable {
 impl ResultTable {
     /// Read the file at `path`.
     pub fn read(path: &Path) -> Result<ResultTable, String> {
-        let bytes = std::fs::read(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
+        let bytes = crate::io::read_bounded(path, crate::io::MAX_TABLE_BYTES)
+            .map_err(|e| format!("reading {e}"))?;
         let text = std::str::from_utf8(&bytes)
             .map_err(|e| format!("{}: not UTF-8 text ({e})", path.display()))?;
         ResultTable::parse(&path.display().to_string(), text)

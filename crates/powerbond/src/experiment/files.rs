@@ -62,7 +62,7 @@ pub fn from_path(path: &Path) -> Result<Vec<Scenario>, ModelError> {
     };
     let mut list: Vec<Scenario> = Vec::new();
     for f in files {
-        let bytes = std::fs::read(&f).map_err(|e| read_error(&f, "cannot read the file", e))?;
+        let bytes = crate::model::read_input_file(&f, "cannot read the file")?;
         let name = f.display().to_string();
         let text = crate::model::text_of(&name, &bytes)?;
         let ex = read_experiment_str(&name, text)?;

@@ -28,17 +28,7 @@ impl ModelSource for FileSource {
     fn model_text(&self, path: &str) -> Result<(String, String), ModelError> {
         let p = self.dir.join(path);
         let name = p.display().to_string();
-        let bytes = std::fs::read(&p).map_err(|e| {
-            ModelError::new(
-                ErrorKind::Io,
-                Loc {
-                    file: name.clone(),
-                    line: 0,
-                    col: 0,
-                },
-                format!("cannot read the model file: {e}"),
-            )
-        })?;
+        let bytes = crate::model::read_input_file(&p, "cannot read the model file")?;
         let text = crate::model::text_of(&name, &bytes)?.to_string();
         Ok((text, name))
     }

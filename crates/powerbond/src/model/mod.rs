@@ -12,7 +12,8 @@ pub use crate::spec::{
 pub use build::{build, BLOCK_TYPES, ELEMENT_TYPES};
 pub(crate) use toml::guard_text;
 pub use toml::{
-    read_model_file, read_model_str, text_of, FORMAT_VERSION, MAX_FILE_BYTES, MAX_NESTING,
+    read_input_file, read_model_file, read_model_str, text_of, FORMAT_VERSION, MAX_FILE_BYTES,
+    MAX_NESTING,
 };
 
 /// Read and validate a model file.

@@ -715,19 +715,40 @@ pub fn read_model_str(file: &str, text: &str) -> Result<ModelSpec, ModelError> {
 /// Read a model file from disk.
 pub fn read_model_file(path: &std::path::Path) -> Result<ModelSpec, ModelError> {
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| {
-        ModelError::new(
-            ErrorKind::Io,
-            Loc {
-                file: file.clone(),
-                line: 0,
-                col: 0,
-            },
-            format!("cannot read the file: {e}"),
-        )
-    })?;
+    let bytes = read_input_file(path, "cannot read the file")?;
     let text = text_of(&file, &bytes)?;
     read_model_str(&file, text)
+}
+
+/// The bytes of a model or experiment file, at most [`MAX_FILE_BYTES`] of them, read by
+/// [`crate::io::read_bounded`]: a directory, a FIFO or a device (`/dev/zero`) is refused
+/// with an [`ErrorKind::Io`] error, `what: it is a FIFO (named pipe), not a regular file`;
+/// a file above the limit is [`ErrorKind::Syntax`], as for text that is too large.
+pub fn read_input_file(path: &std::path::Path, what: &str) -> Result<Vec<u8>, ModelError> {
+    let place = Loc {
+        file: path.display().to_string(),
+        line: 0,
+        col: 0,
+    };
+    crate::io::read_bounded(path, MAX_FILE_BYTES as u64).map_err(|e| match e {
+        crate::io::ReadError::TooLarge { size, .. } => ModelError::new(
+            ErrorKind::Syntax,
+            Loc {
+                line: 1,
+                col: 1,
+                ..place
+            },
+            format!(
+                "the file is {}; model and experiment files are limited to {} MB",
+                match size {
+                    Some(s) => format!("{:.1} MB", s as f64 / 1e6),
+                    None => format!("more than {:.1} MB", MAX_FILE_BYTES as f64 / 1e6),
+                },
+                MAX_FILE_BYTES >> 20
+            ),
+        ),
+        e => ModelError::new(ErrorKind::Io, place, format!("{what}: {}", e.reason())),
+    })
 }
 
 /// The bytes of a file as text, or an error naming the first byte that is not UTF-8.
