@@ -269,7 +269,7 @@ fn write_file(path: &Path, text: &str) -> Result<String, Failure> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+    crate::output::save(path, text.as_bytes())?;
     Ok(path.display().to_string())
 }
 
@@ -704,8 +704,8 @@ pub fn bode(a: BodeArgs) -> Result<(), Failure> {
                     .with_context(|| format!("creating {}", dir.display()))?;
             }
         }
-        plot::write_png(&fig, &png).with_context(|| format!("drawing {}", png.display()))?;
-        plot::write_svg(&fig, &svg).with_context(|| format!("drawing {}", svg.display()))?;
+        crate::output::save_png(&fig, &png)?;
+        crate::output::save_svg(&fig, &svg)?;
         let _ = writeln!(s, "plot: {} and {}", png.display(), svg.display());
     }
     print!("{s}");

@@ -2,7 +2,6 @@
 //! [`powerbond::diagram`] (model → SVG or Graphviz DOT text).
 
 use crate::{compile_model, failure, Failure};
-use anyhow::Context;
 use powerbond::diagram as d;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -91,7 +90,7 @@ pub fn diagram(a: DiagramArgs) -> Result<(), Failure> {
     // A failed layout is an internal problem (exit 1), as before.
     .map_err(anyhow::Error::from)?;
     match &a.out {
-        Some(p) => std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?,
+        Some(p) => crate::output::save(p, text.as_bytes())?,
         None => std::io::stdout().lock().write_all(text.as_bytes())?,
     }
     Ok(())

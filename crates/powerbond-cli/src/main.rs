@@ -7,12 +7,12 @@
 mod analysis_cmd;
 mod cli_docs;
 mod diagram;
+mod output;
 mod progress;
 mod quick_plot;
 mod runner;
 mod sweep;
 
-use anyhow::Context;
 use clap::{Parser, Subcommand};
 use powerbond::compile::{CompileOptions, System};
 use powerbond::experiment::SimOverrides;
@@ -401,7 +401,7 @@ fn run_batch(
         plots: !a.no_plots,
         quiet: a.quiet,
     };
-    let outcome = runner::run_all(list, &opts).map_err(bad_input)?;
+    let outcome = runner::run_all(list, &opts)?;
     if !outcome.input_errors.is_empty() {
         let names: Vec<&str> = outcome
             .input_errors
@@ -638,13 +638,7 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
     let result = progress::simulate(&sys, &opts, &model.name, a.quiet);
     // Write what was computed, even after a failure.
     match &a.out {
-        Some(p) => {
-            let mut f =
-                std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?;
-            result
-                .write_csv(&mut f)
-                .with_context(|| format!("writing {}", p.display()))?;
-        }
+        Some(p) => output::save_csv(&result, p)?,
         None => result.write_csv(&mut std::io::stdout().lock())?,
     }
     if !a.quiet {

@@ -61,10 +61,9 @@ pub fn write(fig: &plot::Figure, path: &Path, format: Format) -> Result<(), Fail
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     match format {
-        Format::Png => plot::write_png(fig, path),
-        Format::Svg => plot::write_svg(fig, path),
+        Format::Png => crate::output::save_png(fig, path)?,
+        Format::Svg => crate::output::save_svg(fig, path)?,
     }
-    .with_context(|| format!("drawing {}", path.display()))?;
     Ok(())
 }
 

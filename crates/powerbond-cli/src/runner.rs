@@ -1,7 +1,9 @@
 //! `powerbond run` and `powerbond shaker`: run experiment files, write a CSV and plots per
 //! scenario and a summary of the acceptance figures.
 
+use crate::output::{save, save_csv, save_png, save_svg};
 use crate::plot;
+use crate::Failure;
 use anyhow::Context;
 use powerbond::experiment::{
     self, Check, EmbeddedSource, Experiment, ExperimentResult, ModelSource, Scenario,
@@ -89,7 +91,7 @@ pub struct Outcome {
 pub fn run_all(
     list: Vec<(Experiment, Box<dyn ModelSource>)>,
     opts: &RunOptions,
-) -> anyhow::Result<Outcome> {
+) -> Result<Outcome, Failure> {
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("creating the output folder {}", opts.out.display()))?;
     let mut out = Outcome {
@@ -102,17 +104,17 @@ pub fn run_all(
     // scenario has is a mistake.
     let mut names = Vec::new();
     for (ex, source) in &list {
-        names.push(experiment::model_param_names(ex, source.as_ref())?);
+        names.push(experiment::model_param_names(ex, source.as_ref()).map_err(crate::failure)?);
     }
     for (k, _) in &opts.set {
         if !names.iter().any(|n| n.contains(k)) {
-            anyhow::bail!(
+            return Err(crate::bad_input(anyhow::anyhow!(
                 "--set {k}: unknown parameter '{k}' (no scenario's model has it; e.g. {})",
                 names
                     .first()
                     .map(|n| n.iter().take(12).cloned().collect::<Vec<_>>().join(", "))
                     .unwrap_or_default()
-            );
+            )));
         }
     }
     for ((ex, source), params) in list.into_iter().zip(names) {
@@ -149,11 +151,12 @@ pub fn run_all(
         out.checks.extend(res.checks);
     }
     let summary = experiment::summary_csv(&out.checks);
-    std::fs::write(opts.out.join("summary.csv"), summary)
-        .with_context(|| format!("writing {}", opts.out.join("summary.csv").display()))?;
+    save(&opts.out.join("summary.csv"), summary.as_bytes())?;
     let warnings = opts.out.join("warnings.csv");
-    std::fs::write(&warnings, experiment::warnings_csv(&out.warnings))
-        .with_context(|| format!("writing {}", warnings.display()))?;
+    save(
+        &warnings,
+        experiment::warnings_csv(&out.warnings).as_bytes(),
+    )?;
     if !opts.quiet {
         print!("{}", experiment::summary_table(&out.checks));
         print!("{}", experiment::warnings_text(&out.warnings));
@@ -162,21 +165,20 @@ pub fn run_all(
     Ok(out)
 }
 
-fn write_outputs(res: &ExperimentResult, opts: &RunOptions) -> anyhow::Result<()> {
+/// Write a scenario's CSV and plots; a write failure is an I/O failure, a `[plot]` that
+/// does not fit the run's outputs bad input.
+fn write_outputs(res: &ExperimentResult, opts: &RunOptions) -> Result<(), Failure> {
     let name = &res.experiment.name;
     let csv = opts.out.join(format!("{name}.csv"));
     if let Some(sim) = &res.sim {
-        let mut f =
-            std::fs::File::create(&csv).with_context(|| format!("creating {}", csv.display()))?;
-        sim.write_csv(&mut f)
-            .with_context(|| format!("writing {}", csv.display()))?;
+        save_csv(sim, &csv)?;
         if opts.plots && !sim.t.is_empty() {
-            let fig = time_figure(res, sim)?;
+            let fig = time_figure(res, sim).map_err(crate::bad_input)?;
             draw(&fig, &opts.out, name)?;
         }
     }
     if let Some(fr) = &res.freq {
-        std::fs::write(&csv, fr.to_csv()).with_context(|| format!("writing {}", csv.display()))?;
+        save(&csv, fr.to_csv().as_bytes())?;
         if opts.plots {
             let markers: Vec<(f64, &str)> = res
                 .experiment
@@ -201,8 +203,8 @@ fn write_outputs(res: &ExperimentResult, opts: &RunOptions) -> anyhow::Result<()
 fn draw(fig: &plot::Figure, dir: &Path, name: &str) -> anyhow::Result<()> {
     let png = dir.join(format!("{name}.png"));
     let svg = dir.join(format!("{name}.svg"));
-    plot::write_png(fig, &png).with_context(|| format!("drawing {}", png.display()))?;
-    plot::write_svg(fig, &svg).with_context(|| format!("drawing {}", svg.display()))?;
+    save_png(fig, &png)?;
+    save_svg(fig, &svg)?;
     Ok(())
 }
 

@@ -162,7 +162,7 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
     pb.finish_and_clear();
     let outcome = outcome.map_err(sweep_failure)?;
     let file = a.out.join(sw.table_name());
-    std::fs::write(&file, &outcome.table).with_context(|| format!("writing {}", file.display()))?;
+    crate::output::save(&file, outcome.table.as_bytes())?;
     let parsed = Table::parse(&outcome.table, &file).map_err(sweep_failure)?;
     let mut written = vec![file.display().to_string()];
     if shard.is_none() {
@@ -305,8 +305,8 @@ fn draw_plot(t: &Table, metric: &str, param: &str, dir: &Path) -> anyhow::Result
     let name = format!("sweep-{}-vs-{}", stem(metric), stem(param));
     let png = dir.join(format!("{name}.png"));
     let svg = dir.join(format!("{name}.svg"));
-    plot::write_png(&fig, &png).with_context(|| format!("drawing {}", png.display()))?;
-    plot::write_svg(&fig, &svg).with_context(|| format!("drawing {}", svg.display()))?;
+    crate::output::save_png(&fig, &png)?;
+    crate::output::save_svg(&fig, &svg)?;
     Ok(vec![png.display().to_string(), svg.display().to_string()])
 }
 
@@ -343,7 +343,7 @@ pub fn merge(a: MergeArgs) -> Result<(), Failure> {
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    std::fs::write(&a.out, &m.text).with_context(|| format!("writing {}", a.out.display()))?;
+    crate::output::save(&a.out, m.text.as_bytes())?;
     let merged = Table::parse(&m.text, &a.out).map_err(sweep_failure)?;
     let mut written = vec![a.out.display().to_string()];
     let dir = a

@@ -139,3 +139,97 @@ fn an_oversized_model_is_refused_from_its_size_before_reading() {
         stderr(&o)
     );
 }
+
+// ---------------------------------------------------------------------------------------
+// Item 2: outputs are written whole or not at all.
+
+/// Run the binary under a file-size limit of `kb` KiB (RLIMIT_FSIZE, with SIGXFSZ
+/// ignored so a write beyond it fails with EFBIG as on a full disk).
+fn run_fsize_limited(kb: u32, args: &[&str]) -> Output {
+    Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "trap '' XFSZ; ulimit -f {}; exec \"$0\" \"$@\"",
+            kb * 2 // 512-byte blocks in sh, 1024 in bash: at most 2 kb KiB either way
+        ))
+        .arg(bin())
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("running sh")
+}
+
+/// The files of a folder other than the lock file, sorted.
+fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n != ".powerbond.lock")
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_full_disk_leaves_no_half_file_and_exits_1_naming_the_file() {
+    let dir = temp_dir("fsize");
+    let model = example("examples/verification/rc_discharge.toml");
+    let out = dir.join("r.csv");
+    std::fs::write(&out, "old complete file\n").unwrap();
+    // 50,001 rows of 4 numbers: about 3 MB, far above the 64 KiB allowed
+    let o = run_fsize_limited(
+        64,
+        &[
+            "simulate",
+            p(&model),
+            "--dt-out",
+            "1e-4",
+            "-o",
+            p(&out),
+            "--quiet",
+        ],
+    );
+    assert_code(&o, 1, "simulate into a full disk");
+    assert!(
+        stderr(&o).contains(&format!("writing {}: File too large", p(&out))),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        "old complete file\n"
+    );
+    assert_eq!(listing(&dir), ["r.csv"], "a temporary file was left behind");
+
+    // `run`: the scenario CSV does not fit: exit 1 (an I/O failure, not bad input), no
+    // torn CSV under its name
+    let exp = dir.join("e.toml");
+    std::fs::copy(&model, dir.join("rc.toml")).unwrap();
+    std::fs::write(
+        &exp,
+        "[experiment]\nname = \"rc\"\nmodel = \"rc.toml\"\n[simulation]\ndt_out = 1e-4\n",
+    )
+    .unwrap();
+    let run_out = dir.join("out");
+    let o = run_fsize_limited(
+        64,
+        &[
+            "run",
+            p(&exp),
+            "--out",
+            p(&run_out),
+            "--no-plots",
+            "--quiet",
+        ],
+    );
+    assert_code(&o, 1, "run into a full disk");
+    assert!(
+        stderr(&o).contains(&format!(
+            "writing {}: File too large",
+            p(&run_out.join("rc.csv"))
+        )),
+        "{}",
+        stderr(&o)
+    );
+    assert!(listing(&run_out).is_empty(), "{:?}", listing(&run_out));
+}

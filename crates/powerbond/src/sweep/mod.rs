@@ -298,13 +298,11 @@ fn run_one(ctx: &Ctx<'_>, r: usize) -> Result<Row, SweepError> {
             if let Some(dir) = &ctx.runs_dir {
                 let path = dir.join(format!("run-{r:0w$}.csv", w = ctx.width));
                 if let Some(sim) = &res.sim {
-                    let mut f = std::fs::File::create(&path)
-                        .map_err(|e| SweepError::io("creating", &path, e))?;
-                    sim.write_csv(&mut f)
-                        .map_err(|e| SweepError::io("writing", &path, e))?;
+                    crate::io::write_atomic(&path, |w| sim.write_csv(w))
+                        .map_err(|e| SweepError::io("writing", &path, e.source))?;
                 } else if let Some(fr) = &res.freq {
-                    std::fs::write(&path, fr.to_csv())
-                        .map_err(|e| SweepError::io("writing", &path, e))?;
+                    crate::io::write::write_bytes(&path, fr.to_csv().as_bytes())
+                        .map_err(|e| SweepError::io("writing", &path, e.source))?;
                 }
             }
             res.error.is_some()
