@@ -11,6 +11,7 @@ mod output;
 mod progress;
 mod quick_plot;
 mod runner;
+mod signals;
 mod sweep;
 
 use clap::{Parser, Subcommand};
@@ -188,6 +189,8 @@ enum Exit {
     Failed,
     /// An acceptance figure of an experiment failed.
     Acceptance,
+    /// Interrupted by SIGINT or SIGTERM (what was computed is written).
+    Interrupted,
 }
 
 /// The one map from failures to exit codes (docs/errors.md): 0 success (no failure),
@@ -198,6 +201,7 @@ fn exit_code(e: Exit) -> u8 {
         Exit::BadInput => 2,
         Exit::Failed => 3,
         Exit::Acceptance => 4,
+        Exit::Interrupted => signals::caught().map_or(130, |(_, code)| code),
     }
 }
 
@@ -271,13 +275,38 @@ fn solver_help() -> String {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    signals::install();
     match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => match signals::caught() {
+            // a command that ended normally although a signal came in
+            Some((name, code)) => {
+                eprintln!("error: interrupted by {name}");
+                ExitCode::from(code)
+            }
+            None => ExitCode::SUCCESS,
+        },
         Err(f) => {
             eprintln!("error: {:#}", f.err);
-            ExitCode::from(exit_code(f.exit))
+            let code = match signals::caught() {
+                Some((_, code)) => code,
+                None => exit_code(f.exit),
+            };
+            ExitCode::from(code)
         }
     }
+}
+
+/// An interruption by SIGINT or SIGTERM (exit 130 or 143).
+fn interrupted(e: impl Into<anyhow::Error>) -> Failure {
+    Failure {
+        exit: Exit::Interrupted,
+        err: e.into(),
+    }
+}
+
+/// The name of the signal that interrupted the run ("SIGINT", "SIGTERM").
+fn signal_name() -> &'static str {
+    signals::caught().map_or("a signal", |(n, _)| n)
 }
 
 fn load(file: &Path) -> Result<Model, Failure> {
@@ -395,6 +424,7 @@ fn run_batch(
     for s in &a.set {
         set.push(parse_set(s)?);
     }
+    let a_out = a.out.clone();
     let opts = runner::RunOptions {
         out: a.out,
         set,
@@ -402,6 +432,14 @@ fn run_batch(
         quiet: a.quiet,
     };
     let outcome = runner::run_all(list, &opts)?;
+    if let Some(name) = &outcome.interrupted {
+        return Err(interrupted(anyhow::anyhow!(
+            "interrupted by {} during scenario {name}: its CSV up to the interruption and summary.csv of the {} scenarios finished before it were written to {}",
+            signal_name(),
+            outcome.finished,
+            a_out.display()
+        )));
+    }
     if !outcome.input_errors.is_empty() {
         let names: Vec<&str> = outcome
             .input_errors
@@ -634,7 +672,9 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
             n => n,
         },
     };
-    let opts = powerbond::experiment::solver_options(&model, &sys, &overrides).map_err(failure)?;
+    let mut opts =
+        powerbond::experiment::solver_options(&model, &sys, &overrides).map_err(failure)?;
+    opts.cancel = Some(signals::cancel_flag());
     let result = progress::simulate(&sys, &opts, &model.name, a.quiet);
     // Write what was computed, even after a failure.
     match &a.out {
@@ -667,6 +707,13 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
     }
     if let Some(e) = solution.error {
         let kept = solution.t.last().copied().unwrap_or(opts.t0);
+        if let powerbond::solve::SolveError::Interrupted { .. } = e {
+            return Err(interrupted(anyhow::anyhow!(
+                "simulation of {} {e} by {}; the output up to t = {kept} s was written",
+                a.file.display(),
+                signal_name()
+            )));
+        }
         let state = match &e {
             powerbond::solve::SolveError::NonFinite { index, .. } => sys
                 .state_names()

@@ -96,8 +96,8 @@ pub fn simulate(sys: &System, opts: &SolverOptions, label: &str, quiet: bool) ->
     res
 }
 
-/// Run an experiment with a bar of the simulated time (see
-/// [`powerbond::experiment::run`]).
+/// Run an experiment with a bar of the simulated time, stopped by SIGINT/SIGTERM (see
+/// [`powerbond::experiment::run_controlled`]).
 pub fn run_experiment(
     ex: &Experiment,
     source: &dyn ModelSource,
@@ -105,11 +105,12 @@ pub fn run_experiment(
     quiet: bool,
 ) -> Result<ExperimentResult, ModelError> {
     let pb = sim_bar(&ex.name, quiet);
-    let res = if pb.is_hidden() {
-        experiment::run(ex, source, set)
-    } else {
-        experiment::run_with_progress(ex, source, set, Some(&|p| pb.show(p)))
+    let show = |p: Progress| pb.show(p);
+    let control = experiment::RunControl {
+        progress: if pb.is_hidden() { None } else { Some(&show) },
+        cancel: Some(crate::signals::cancel_flag()),
     };
+    let res = experiment::run_controlled(ex, source, set, &control);
     pb.finish();
     res
 }

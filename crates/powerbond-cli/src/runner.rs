@@ -64,6 +64,7 @@ pub static SHAKER_EXPERIMENTS: &[(&str, &str)] = &[
 ];
 
 /// Options of a run.
+#[derive(Clone)]
 pub struct RunOptions {
     /// Output folder.
     pub out: PathBuf,
@@ -85,6 +86,10 @@ pub struct Outcome {
     pub input_errors: Vec<(String, String)>,
     /// Guard rails that held (scenario, warning); not failures.
     pub warnings: Vec<(String, powerbond::monitor::Warning)>,
+    /// The scenario an interruption (SIGINT/SIGTERM) stopped; the batch stops there.
+    pub interrupted: Option<String>,
+    /// Scenarios run to their end (their figures are in the summary).
+    pub finished: usize,
 }
 
 /// Run a list of experiments.
@@ -99,6 +104,8 @@ pub fn run_all(
         failures: Vec::new(),
         input_errors: Vec::new(),
         warnings: Vec::new(),
+        interrupted: None,
+        finished: 0,
     };
     // An override applies to the scenarios whose model has that parameter; one that no
     // scenario has is a mistake.
@@ -117,7 +124,12 @@ pub fn run_all(
             )));
         }
     }
+    let cancel = crate::signals::cancel_flag();
     for ((ex, source), params) in list.into_iter().zip(names) {
+        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+            out.interrupted.get_or_insert(ex.name.clone());
+            break;
+        }
         let set: Vec<(String, String)> = opts
             .set
             .iter()
@@ -135,7 +147,21 @@ pub fn run_all(
                 continue;
             }
         };
+        if res.interrupted() {
+            // the rows up to the interruption; its figures are not the scenario's
+            write_outputs(
+                &res,
+                &RunOptions {
+                    plots: false,
+                    set: Vec::new(),
+                    ..opts.clone()
+                },
+            )?;
+            out.interrupted = Some(ex.name.clone());
+            break;
+        }
         write_outputs(&res, opts)?;
+        out.finished += 1;
         if let Some(e) = &res.error {
             eprintln!("error: {}: {e}", ex.name);
             out.failures.push((ex.name.clone(), e.clone()));

@@ -132,6 +132,7 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
     let opts = SweepRunOptions {
         jobs: a.jobs,
         runs_dir: a.trajectories.then(|| a.out.join("runs")),
+        cancel: Some(crate::signals::cancel_flag()),
     };
     let plots: Vec<(String, String)> = if a.no_plots {
         Vec::new()
@@ -171,6 +172,15 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
         }
     }
     let (rows, failed, passed) = (outcome.rows, outcome.failed, outcome.passed);
+    if outcome.interrupted > 0 {
+        return Err(crate::interrupted(anyhow!(
+            "sweep interrupted by {}: {} of {rows} runs finished; the table {} has every run, the {} others with status 'interrupted'",
+            crate::signal_name(),
+            rows - outcome.interrupted,
+            file.display(),
+            outcome.interrupted
+        )));
+    }
     if !a.quiet {
         let mut o = String::new();
         if rows <= 40 {

@@ -233,3 +233,204 @@ fn a_full_disk_leaves_no_half_file_and_exits_1_naming_the_file() {
     );
     assert!(listing(&run_out).is_empty(), "{:?}", listing(&run_out));
 }
+
+// ---------------------------------------------------------------------------------------
+// Item 1: SIGINT/SIGTERM stop the run at the next step and keep what was computed.
+
+/// Start the binary, send `signal` ("INT", "TERM") after `after`, and collect its output.
+fn interrupt_after(args: &[&str], signal: &str, after: Duration) -> Output {
+    let child = Command::new(bin())
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("cannot run the powerbond binary");
+    std::thread::sleep(after);
+    let st = Command::new("kill")
+        .arg(format!("-{signal}"))
+        .arg(child.id().to_string())
+        .status()
+        .expect("running kill");
+    assert!(
+        st.success(),
+        "kill -{signal}: the process had already ended"
+    );
+    child.wait_with_output().expect("output")
+}
+
+/// The shaker's hose line with a 1,000-segment hose: over a minute to simulate 30 s.
+fn long_hose_model(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(example("examples/shaker/models/hose_line.toml")).unwrap();
+    let text = text.replace("segments = \"1\"", "segments = \"1000\"");
+    assert!(text.contains("segments = \"1000\""));
+    let path = dir.join("hose1000.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Every data row of a CSV has the header's number of numeric fields, the file ends
+/// with a line break; returns the times.
+fn complete_rows(path: &Path) -> Vec<f64> {
+    let text = std::fs::read_to_string(path).unwrap();
+    assert!(text.ends_with('\n'), "{}: cut last line", path.display());
+    let t = powerbond::sim::read_csv(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    t.columns[0].clone()
+}
+
+#[test]
+fn an_interrupted_simulation_writes_its_rows_and_exits_130_or_143() {
+    let dir = temp_dir("int-sim");
+    let model = long_hose_model(&dir);
+    for (sig, code) in [("INT", 130), ("TERM", 143)] {
+        let out = dir.join(format!("{sig}.csv"));
+        let o = interrupt_after(
+            &[
+                "simulate",
+                p(&model),
+                "--t-end",
+                "30",
+                "-o",
+                p(&out),
+                "--quiet",
+            ],
+            sig,
+            Duration::from_secs(3),
+        );
+        assert_code(&o, code, &format!("simulate interrupted by SIG{sig}"));
+        let err = stderr(&o);
+        assert!(
+            err.contains(&format!("interrupted at t = "))
+                && err.contains(&format!("by SIG{sig}; the output up to t = ")),
+            "{err}"
+        );
+        let t = complete_rows(&out);
+        assert!(t.len() >= 2, "only {} rows", t.len());
+        assert!(*t.last().unwrap() < 30.0);
+        // the output instants are the 1 ms grid from 0 without a gap
+        for (k, tk) in t.iter().enumerate() {
+            assert!((tk - k as f64 * 1e-3).abs() < 1e-9, "row {k}: t = {tk}");
+        }
+        assert_eq!(
+            listing(&dir).iter().filter(|n| n.ends_with(".tmp")).count(),
+            0
+        );
+    }
+}
+
+/// An RC discharge experiment (q(t) = exp(-t / (R C)), C = 1 F) on a fixed-step RK4 of
+/// 2e-6 s: about 0.2 s of work per run.
+fn rc_experiment(dir: &Path, name: &str, model: &str, t_end: f64) -> PathBuf {
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(
+        &path,
+        format!(
+            "[experiment]\nname = \"{name}\"\nmodel = \"{model}\"\n[simulation]\nt_end = {t_end}\nsolver = \"rk4:2e-6\"\n[[acceptance]]\nmetric = \"final\"\nsignal = \"q\"\nmax = 1.0\n"
+        ),
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn an_interrupted_sweep_writes_every_run_marking_the_unfinished_ones() {
+    let dir = temp_dir("int-sweep");
+    std::fs::copy(
+        example("examples/verification/rc_discharge.toml"),
+        dir.join("rc.toml"),
+    )
+    .unwrap();
+    let exp = rc_experiment(&dir, "sweep_rc", "rc.toml", 1.0);
+    let out = dir.join("out");
+    let o = interrupt_after(
+        &[
+            "sweep",
+            p(&exp),
+            "--vary",
+            "R=1:2:60",
+            "--out",
+            p(&out),
+            "--no-plots",
+            "--quiet",
+            "--jobs",
+            "2",
+        ],
+        "INT",
+        Duration::from_secs(2),
+    );
+    assert_code(&o, 130, "sweep interrupted");
+    assert!(
+        stderr(&o).contains("sweep interrupted by SIGINT"),
+        "{}",
+        stderr(&o)
+    );
+    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let rows: Vec<Vec<String>> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .map(powerbond::sweep::table::split_csv)
+        .collect();
+    assert_eq!(rows.len(), 60, "every run has its row");
+    let (mut ok, mut stopped) = (0, 0);
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(r[0], k.to_string());
+        let rr: f64 = r[1].parse().unwrap();
+        match r[2].as_str() {
+            "ok" => {
+                ok += 1;
+                let q: f64 = r[3].parse().unwrap();
+                assert!((q - (-1.0 / rr).exp()).abs() < 1e-9, "run {k}: q(1) = {q}");
+            }
+            "interrupted" => {
+                stopped += 1;
+                assert_eq!(r[3], "", "an interrupted run has no figure");
+                assert!(r[6].starts_with("interrupted"), "{:?}", r);
+            }
+            s => panic!("run {k}: status {s}"),
+        }
+    }
+    assert!(ok > 0 && stopped > 0, "{ok} ok, {stopped} interrupted");
+}
+
+#[test]
+fn an_interrupted_batch_writes_the_summary_of_the_finished_scenarios() {
+    let dir = temp_dir("int-run");
+    let batch = dir.join("batch");
+    std::fs::create_dir_all(&batch).unwrap();
+    std::fs::copy(
+        example("examples/verification/rc_discharge.toml"),
+        dir.join("rc.toml"),
+    )
+    .unwrap();
+    long_hose_model(&dir);
+    rc_experiment(&batch, "a", "../rc.toml", 1.0);
+    std::fs::write(
+        batch.join("b.toml"),
+        "[experiment]\nname = \"b\"\nmodel = \"../hose1000.toml\"\n[simulation]\nt_end = 30\n",
+    )
+    .unwrap();
+    rc_experiment(&batch, "c", "../rc.toml", 1.0);
+    let out = dir.join("out");
+    let o = interrupt_after(
+        &["run", p(&batch), "--out", p(&out), "--no-plots", "--quiet"],
+        "TERM",
+        Duration::from_secs(4),
+    );
+    assert_code(&o, 143, "run interrupted");
+    assert!(
+        stderr(&o).contains("interrupted by SIGTERM during scenario b"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        listing(&out),
+        ["a.csv", "b.csv", "summary.csv", "warnings.csv"]
+    );
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let lines: Vec<&str> = summary.lines().collect();
+    assert_eq!(lines.len(), 2, "{summary}");
+    assert!(lines[1].starts_with("a,final(q),"), "{summary}");
+    let t = complete_rows(&out.join("b.csv"));
+    assert!(*t.last().unwrap() < 30.0);
+}

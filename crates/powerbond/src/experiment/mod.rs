@@ -57,7 +57,10 @@ mod run;
 pub use files::{from_path, Scenario};
 pub use options::{check_options, solver_options, OptionsError, SimOverrides, MAX_OUTPUT_POINTS};
 pub use report::{summary_csv, summary_table, warnings_csv, warnings_text};
-pub use run::{model_param_names, run, run_with_progress, EmbeddedSource, FileSource, ModelSource};
+pub use run::{
+    model_param_names, run, run_controlled, run_with_progress, EmbeddedSource, FileSource,
+    ModelSource, RunControl,
+};
 
 /// The place of a whole file (no line known).
 fn file_loc(file: &str) -> Loc {

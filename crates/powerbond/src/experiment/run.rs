@@ -94,6 +94,38 @@ pub fn run_with_progress(
     extra_set: &[(String, String)],
     progress: Option<&dyn Fn(crate::sim::Progress)>,
 ) -> Result<ExperimentResult, ModelError> {
+    run_controlled(
+        ex,
+        source,
+        extra_set,
+        &RunControl {
+            progress,
+            cancel: None,
+        },
+    )
+}
+
+/// How a front-end watches and stops a run of [`run_controlled`].
+#[derive(Clone, Default)]
+pub struct RunControl<'a> {
+    /// Called with the simulated time of a time experiment (see
+    /// [`crate::sim::simulate_with_progress`]).
+    pub progress: Option<&'a dyn Fn(crate::sim::Progress)>,
+    /// Set from outside to stop the simulation after its current step
+    /// ([`crate::solve::SolverOptions::cancel`]); the result then has the rows computed so
+    /// far, `error` says "interrupted at t = ...", and [`ExperimentResult::interrupted`]
+    /// says so.
+    pub cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+}
+
+/// [`run`] with a progress hook and a cancel flag ([`RunControl`]).
+pub fn run_controlled(
+    ex: &Experiment,
+    source: &dyn ModelSource,
+    extra_set: &[(String, String)],
+    control: &RunControl<'_>,
+) -> Result<ExperimentResult, ModelError> {
+    let progress = control.progress;
     let start = std::time::Instant::now();
     let (text, name) = source.model_text(&ex.model)?;
     let mut spec = crate::model::read_model_str(&name, &text)?;
@@ -138,8 +170,9 @@ pub fn run_with_progress(
         dt_out: ex.dt_out,
         ..SimOverrides::default()
     };
-    let opts = solver_options(&model, &sys, &overrides)
+    let mut opts = solver_options(&model, &sys, &overrides)
         .map_err(|e| ModelError::new(ErrorKind::NonPhysical, file_loc(&ex.file), e.0))?;
+    opts.cancel = control.cancel.clone();
     let mut result = ExperimentResult {
         experiment: ex.clone(),
         sim: None,
@@ -227,4 +260,15 @@ pub fn run_with_progress(
     }
     result.seconds = start.elapsed().as_secs_f64();
     Ok(result)
+}
+
+impl ExperimentResult {
+    /// Whether the run was stopped by its cancel flag ([`RunControl::cancel`]) rather
+    /// than finishing or failing: its rows are complete up to then, its acceptance
+    /// figures are not meaningful.
+    pub fn interrupted(&self) -> bool {
+        self.sim
+            .as_ref()
+            .is_some_and(|s| matches!(s.error, Some(crate::solve::SolveError::Interrupted { .. })))
+    }
 }

@@ -474,6 +474,11 @@ impl Ctx<'_, '_> {
                 steps: self.steps,
             });
         }
+        if let Some(c) = &self.opts.cancel {
+            if c.load(std::sync::atomic::Ordering::Relaxed) {
+                return Err(SolveError::Interrupted { t });
+            }
+        }
         if let Some(limit) = self.opts.wall_clock_limit {
             if self.started.elapsed() > limit {
                 return Err(SolveError::WallClockLimit { t, limit });

@@ -221,6 +221,10 @@ pub struct SolverOptions {
     pub wall_clock_limit: Option<Duration>,
     /// Dense or sparse LU for the implicit methods.
     pub linear_solver: LinearSolverKind,
+    /// Cancellation: when another thread (a signal handler, a GUI's stop button) sets the
+    /// flag, the solve stops after the current step with [`SolveError::Interrupted`],
+    /// keeping the output computed so far. Checked after every step, like the limits.
+    pub cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// Which LU the implicit methods use.
@@ -260,6 +264,7 @@ impl Default for SolverOptions {
             max_steps: 1_000_000,
             wall_clock_limit: None,
             linear_solver: LinearSolverKind::Auto,
+            cancel: None,
         }
     }
 }
@@ -377,6 +382,13 @@ pub enum SolveError {
         t: f64,
         /// The limit.
         limit: Duration,
+    },
+    /// [`SolverOptions::cancel`] was set: the run was stopped from outside (an
+    /// interruption by SIGINT or SIGTERM in the `powerbond` tool).
+    #[error("interrupted at t = {} s", fmt_time(*t))]
+    Interrupted {
+        /// Time reached (the last accepted step).
+        t: f64,
     },
     /// Root events re-triggered too fast (see the chattering rule in the module docs).
     #[error("root {root} chatters at t = {} s: {count} events in quick succession", fmt_time(*t))]

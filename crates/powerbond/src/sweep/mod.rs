@@ -227,6 +227,7 @@ struct Row {
     index: usize,
     line: String,
     failed: bool,
+    interrupted: bool,
     all_pass: bool,
 }
 
@@ -239,29 +240,86 @@ struct Ctx<'a> {
     n_metrics: usize,
     runs_dir: Option<PathBuf>,
     width: usize,
+    cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+}
+
+impl Ctx<'_> {
+    /// The varied values of run `r` as `--set` pairs (with the base overrides) and in SI.
+    fn values(&self, r: usize) -> (Vec<(String, String)>, Vec<f64>) {
+        let vals = self.plan.values(r);
+        let mut set: Vec<(String, String)> = self.base_set.to_vec();
+        let mut si = Vec::with_capacity(vals.len());
+        for (v, x) in self.plan.vary.iter().zip(&vals) {
+            let text = value_text(*x, &v.unit);
+            si.push(
+                crate::units::parse_quantity(&text)
+                    .map(|q| q.value)
+                    .unwrap_or(*x),
+            );
+            set.push((v.name.clone(), text));
+        }
+        (set, si)
+    }
+
+    /// The table row of run `r`.
+    fn line(
+        &self,
+        r: usize,
+        si: &[f64],
+        status: &str,
+        cells: &[(String, String)],
+        all_pass: bool,
+        message: &str,
+    ) -> String {
+        let mut line = format!("{r}");
+        for v in si {
+            let _ = write!(line, ",{v}");
+        }
+        let _ = write!(line, ",{status}");
+        for (v, p) in cells {
+            let _ = write!(line, ",{v},{p}");
+        }
+        let _ = write!(
+            line,
+            ",{},{}",
+            if all_pass { "PASS" } else { "FAIL" },
+            field(message)
+        );
+        line
+    }
+
+    /// The row of a run that an interruption kept from starting.
+    fn not_started(&self, r: usize) -> Row {
+        let (_, si) = self.values(r);
+        let cells = vec![(String::new(), String::new()); self.n_metrics];
+        Row {
+            index: r,
+            line: self.line(
+                r,
+                &si,
+                "interrupted",
+                &cells,
+                false,
+                "interrupted before the run started",
+            ),
+            failed: false,
+            interrupted: true,
+            all_pass: false,
+        }
+    }
 }
 
 /// Run `r` and format its table row; only I/O errors are errors.
 fn run_one(ctx: &Ctx<'_>, r: usize) -> Result<Row, SweepError> {
-    let vals = ctx.plan.values(r);
-    let mut set: Vec<(String, String)> = ctx.base_set.to_vec();
-    let mut si = Vec::with_capacity(vals.len());
-    for (v, x) in ctx.plan.vary.iter().zip(&vals) {
-        let text = value_text(*x, &v.unit);
-        si.push(
-            crate::units::parse_quantity(&text)
-                .map(|q| q.value)
-                .unwrap_or(*x),
-        );
-        set.push((v.name.clone(), text));
-    }
+    let (set, si) = ctx.values(r);
+    let control = experiment::RunControl {
+        progress: None,
+        cancel: ctx.cancel.clone(),
+    };
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        experiment::run(ctx.ex, ctx.source, &set)
+        experiment::run_controlled(ctx.ex, ctx.source, &set, &control)
     }));
-    let mut line = format!("{r}");
-    for v in &si {
-        let _ = write!(line, ",{v}");
-    }
+    let mut interrupted = false;
     let mut message = String::new();
     let mut cells = vec![(String::new(), String::new()); ctx.n_metrics];
     let mut all_pass = false;
@@ -275,6 +333,7 @@ fn run_one(ctx: &Ctx<'_>, r: usize) -> Result<Row, SweepError> {
             true
         }
         Ok(Ok(res)) => {
+            interrupted = res.interrupted();
             all_pass = res.error.is_none() && res.checks.iter().all(|c| c.pass);
             let mut notes = Vec::new();
             for (k, c) in res.checks.iter().enumerate().take(ctx.n_metrics) {
@@ -305,23 +364,23 @@ fn run_one(ctx: &Ctx<'_>, r: usize) -> Result<Row, SweepError> {
                         .map_err(|e| SweepError::io("writing", &path, e.source))?;
                 }
             }
-            res.error.is_some()
+            res.error.is_some() && !interrupted
         }
     };
-    let _ = write!(line, ",{}", if failed { "failed" } else { "ok" });
-    for (v, p) in &cells {
-        let _ = write!(line, ",{v},{p}");
+    if interrupted {
+        // the metrics of a run cut short are not its figures
+        cells = vec![(String::new(), String::new()); ctx.n_metrics];
     }
-    let _ = write!(
-        line,
-        ",{},{}",
-        if all_pass { "PASS" } else { "FAIL" },
-        field(&message)
-    );
+    let status = match (interrupted, failed) {
+        (true, _) => "interrupted",
+        (false, true) => "failed",
+        (false, false) => "ok",
+    };
     Ok(Row {
         index: r,
-        line,
+        line: ctx.line(r, &si, status, &cells, all_pass, &message),
         failed,
+        interrupted,
         all_pass,
     })
 }
@@ -379,6 +438,10 @@ pub struct SweepRunOptions {
     pub jobs: Option<usize>,
     /// Write each run's trajectory (or frequency response) as `run-INDEX.csv` here.
     pub runs_dir: Option<PathBuf>,
+    /// Set from outside to interrupt the sweep: no new run starts, the running ones stop
+    /// after their current step, and the table has every run, those not finished with
+    /// status `interrupted` ([`SweepOutcome::interrupted`]).
+    pub cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// Progress of [`Sweep::run`], reported after each finished run.
@@ -403,6 +466,9 @@ pub struct SweepOutcome {
     pub failed: usize,
     /// Runs in which every acceptance bound held.
     pub passed: usize,
+    /// Runs stopped or never started because the sweep was interrupted
+    /// ([`SweepRunOptions::cancel`]); status `interrupted` in the table.
+    pub interrupted: usize,
 }
 
 /// A planned sweep.
@@ -620,6 +686,12 @@ impl Sweep {
             n_metrics: self.metrics.len(),
             runs_dir: opts.runs_dir.clone(),
             width: format!("{}", self.plan.total.saturating_sub(1)).len(),
+            cancel: opts.cancel.clone(),
+        };
+        let cancelled = || {
+            opts.cancel
+                .as_ref()
+                .is_some_and(|c| c.load(Ordering::Relaxed))
         };
         let threads = self.threads(opts);
         let next = AtomicUsize::new(0);
@@ -631,6 +703,9 @@ impl Sweep {
                 let tx = tx.clone();
                 let (ctx, next, indices) = (&ctx, &next, &indices);
                 scope.spawn(move || loop {
+                    if cancelled() {
+                        break;
+                    }
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(&r) = indices.get(k) else { break };
                     let res = run_one(ctx, r);
@@ -664,6 +739,18 @@ impl Sweep {
         if let Some(e) = first_err {
             return Err(e);
         }
+        if rows.len() < indices.len() {
+            // interrupted: the runs that did not start
+            let mut done = vec![false; self.plan.total];
+            for r in &rows {
+                done[r.index] = true;
+            }
+            for &r in &indices {
+                if !done[r] {
+                    rows.push(ctx.not_started(r));
+                }
+            }
+        }
         rows.sort_by_key(|r| r.index);
         let mut table = self.header.clone();
         table.push_str(&match self.shard {
@@ -679,6 +766,7 @@ impl Sweep {
             rows: rows.len(),
             failed: rows.iter().filter(|r| r.failed).count(),
             passed: rows.iter().filter(|r| r.all_pass).count(),
+            interrupted: rows.iter().filter(|r| r.interrupted).count(),
         })
     }
 }
