@@ -675,6 +675,8 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
     let mut opts =
         powerbond::experiment::solver_options(&model, &sys, &overrides).map_err(failure)?;
     opts.cancel = Some(signals::cancel_flag());
+    powerbond::sim::limits::check_result_size(&sys, &opts)
+        .map_err(|m| bad_input(anyhow::anyhow!("{}: {m}", a.file.display())))?;
     let result = progress::simulate(&sys, &opts, &model.name, a.quiet);
     // Write what was computed, even after a failure.
     match &a.out {

@@ -111,6 +111,14 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
     if a.jobs == Some(0) {
         return Err(bad("--jobs must be at least 1".into()));
     }
+    if let Some(j) = a.jobs.filter(|j| *j > powerbond::sweep::max_jobs()) {
+        eprintln!(
+            "warning: --jobs {j} is more than {} per core on {} cores: running {} at a time (more only multiply the memory)",
+            powerbond::sweep::MAX_JOBS_PER_CORE,
+            powerbond::sweep::cores(),
+            powerbond::sweep::max_jobs()
+        );
+    }
     // The experiment's text is part of the sweep id.
     let exp_bytes =
         powerbond::io::read_bounded(&a.experiment, powerbond::model::MAX_FILE_BYTES as u64)

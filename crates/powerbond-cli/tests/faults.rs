@@ -434,3 +434,55 @@ fn an_interrupted_batch_writes_the_summary_of_the_finished_scenarios() {
     let t = complete_rows(&out.join("b.csv"));
     assert!(*t.last().unwrap() < 30.0);
 }
+
+// ---------------------------------------------------------------------------------------
+// Item 5 (memory): sizes are checked before anything is allocated.
+
+#[test]
+fn a_result_too_large_for_memory_and_a_huge_sample_are_refused_at_once() {
+    let dir = temp_dir("memory");
+    let model = example("examples/verification/rc_discharge.toml");
+    let out = dir.join("r.csv");
+    // 2e7 instants of 1 state and 3 outputs: 2.4 GB
+    let o = run_within(
+        &[
+            "simulate",
+            p(&model),
+            "--dt-out",
+            "1e-7",
+            "--t-end",
+            "2",
+            "-o",
+            p(&out),
+        ],
+        10,
+    );
+    assert_code(&o, 2, "simulate with a too fine dt_out");
+    assert!(
+        stderr(&o).contains("the result would take about 2.4 GB in memory (20000002 output instants of 1 states and 3 outputs, 120 bytes each), above the limit of 2 GB"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+    std::fs::copy(&model, dir.join("rc.toml")).unwrap();
+    let exp = rc_experiment(&dir, "mc", "rc.toml", 1.0);
+    let o = run_within(
+        &[
+            "sweep",
+            p(&exp),
+            "--vary",
+            "R~normal(1,0.1)",
+            "--samples",
+            "200000000",
+            "--out",
+            p(&dir.join("o")),
+        ],
+        10,
+    );
+    assert_code(&o, 2, "sweep with 2e8 samples");
+    assert!(
+        stderr(&o).contains("the sweep has more than 100 million runs (200000000 samples)"),
+        "{}",
+        stderr(&o)
+    );
+}

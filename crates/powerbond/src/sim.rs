@@ -8,11 +8,11 @@ pub use crate::compile::output_units;
 pub use crate::compile::Unit;
 pub use csv::{read_csv, CsvError, CsvTable};
 
+pub mod limits;
 pub mod monitor;
 
 use crate::compile::System;
 use crate::solve::{solve, AutoChoice, Method, OdeSystem, SolveError, SolverOptions, SolverStats};
-use std::fmt::Write as _;
 use std::io::Write;
 
 impl OdeSystem for System {
@@ -94,23 +94,10 @@ impl SimResult {
     /// unknown output keeps its bare name, see [`csv`]), then one row per instant, each
     /// value in the shortest form that reads back to the same `f64`.
     pub fn write_csv(&self, w: &mut dyn Write) -> std::io::Result<()> {
-        let mut s = String::with_capacity(32 * (self.names.len() + 1) * (self.t.len() + 1));
-        s.push_str(&csv::header_field("time", "s"));
-        for (k, n) in self.names.iter().enumerate() {
-            s.push(',');
-            let unit = self.units.get(k).map(Unit::symbol).unwrap_or("");
-            s.push_str(&csv::header_field(n, unit));
-        }
-        s.push('\n');
-        for (t, row) in self.t.iter().zip(&self.rows) {
-            // `write!` into the buffer formats in place (no String per value)
-            let _ = write!(s, "{t}");
-            for v in row {
-                let _ = write!(s, ",{v}");
-            }
-            s.push('\n');
-        }
-        w.write_all(s.as_bytes())
+        let units: Vec<&str> = (0..self.names.len())
+            .map(|k| self.units.get(k).map(Unit::symbol).unwrap_or(""))
+            .collect();
+        csv::write_table(w, &self.names, &units, &self.t, &self.rows)
     }
 }
 

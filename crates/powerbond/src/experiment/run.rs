@@ -173,6 +173,10 @@ pub fn run_controlled(
     let mut opts = solver_options(&model, &sys, &overrides)
         .map_err(|e| ModelError::new(ErrorKind::NonPhysical, file_loc(&ex.file), e.0))?;
     opts.cancel = control.cancel.clone();
+    if matches!(ex.kind, Kind::Time) {
+        crate::sim::limits::check_result_size(&sys, &opts)
+            .map_err(|m| ModelError::new(ErrorKind::NonPhysical, file_loc(&ex.file), m))?;
+    }
     let mut result = ExperimentResult {
         experiment: ex.clone(),
         sim: None,
@@ -205,16 +209,14 @@ pub fn run_controlled(
                     })?;
                     idx.push(k);
                 }
-                let full = sim.clone();
+                // every column is available to the metrics; then only the kept ones
+                // stay (no copy of the whole result)
+                result.checks = check_time(ex, &sim, result.error.is_none());
+                sim.units = idx.iter().map(|&k| sim.units[k].clone()).collect();
                 sim.names = ex.columns.clone();
-                sim.units = idx.iter().map(|&k| full.units[k].clone()).collect();
-                sim.rows = full
-                    .rows
-                    .iter()
-                    .map(|r| idx.iter().map(|&k| r[k]).collect())
-                    .collect();
-                // keep every column available to the metrics
-                result.checks = check_time(ex, &full, result.error.is_none());
+                for r in &mut sim.rows {
+                    *r = idx.iter().map(|&k| r[k]).collect();
+                }
             } else {
                 result.checks = check_time(ex, &sim, result.error.is_none());
             }

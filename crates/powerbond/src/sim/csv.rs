@@ -14,6 +14,7 @@
 //! (`time,x,p_A,...`); the time column is in s in both.
 
 use std::fmt;
+use std::fmt::Write as _;
 
 /// A result table read from CSV: the time column first, then the outputs.
 #[derive(Clone, Debug, PartialEq)]
@@ -71,6 +72,41 @@ impl fmt::Display for CsvError {
 }
 
 impl std::error::Error for CsvError {}
+
+/// Write a result table: the header `time [s],NAME [UNIT],...` (names quoted where
+/// they must be, see [`crate::io::csv_field`]), then one row per instant, each value in
+/// the shortest form that reads back to the same `f64`. The rows go out through a
+/// buffer of 64 KiB as they are formatted (the table is never built as one string).
+pub fn write_table(
+    w: &mut dyn std::io::Write,
+    names: &[String],
+    units: &[&str],
+    t: &[f64],
+    rows: &[Vec<f64>],
+) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let mut b = std::io::BufWriter::with_capacity(1 << 16, w);
+    let mut line = String::with_capacity(64 * (names.len() + 1));
+    line.push_str(&header_field("time", "s"));
+    for (k, n) in names.iter().enumerate() {
+        line.push(',');
+        let unit = units.get(k).copied().unwrap_or("");
+        line.push_str(&crate::io::csv_field(&header_field(n, unit)));
+    }
+    line.push('\n');
+    b.write_all(line.as_bytes())?;
+    for (t, row) in t.iter().zip(rows) {
+        line.clear();
+        // `write!` into the buffer formats in place (no String per value)
+        let _ = write!(line, "{t}");
+        for v in row {
+            let _ = write!(line, ",{v}");
+        }
+        line.push('\n');
+        b.write_all(line.as_bytes())?;
+    }
+    b.flush()
+}
 
 /// A header field: `name [unit]`, or the bare `name` for an empty unit.
 pub fn header_field(name: &str, unit: &str) -> String {

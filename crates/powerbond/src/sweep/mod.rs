@@ -385,6 +385,21 @@ fn run_one(ctx: &Ctx<'_>, r: usize) -> Result<Row, SweepError> {
     })
 }
 
+/// Most parallel runs per core of a sweep ([`Sweep::threads`]).
+pub const MAX_JOBS_PER_CORE: usize = 4;
+
+/// The cores available to this process (1 when unknown).
+pub fn cores() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
+/// The most threads a sweep runs on: [`MAX_JOBS_PER_CORE`] times [`cores`].
+pub fn max_jobs() -> usize {
+    MAX_JOBS_PER_CORE * cores()
+}
+
 /// What defines a sweep: the experiment, where its model comes from, the varied
 /// parameters and the fixed overrides. [`SweepSpec::new`] gives one without variations.
 #[derive(Clone)]
@@ -653,13 +668,12 @@ impl Sweep {
         }
     }
 
-    /// The threads `opts` asks for, for this many runs.
+    /// The threads `opts` asks for, for this many runs, at most
+    /// [`MAX_JOBS_PER_CORE`] per core (each thread holds a model and a result in memory;
+    /// more threads than that only multiply the memory).
     pub fn threads(&self, opts: &SweepRunOptions) -> usize {
-        let jobs = opts.jobs.unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        });
+        let cores = cores();
+        let jobs = opts.jobs.unwrap_or(cores).min(max_jobs());
         jobs.min(self.indices().len()).max(1)
     }
 

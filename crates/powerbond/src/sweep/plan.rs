@@ -189,14 +189,19 @@ pub fn resolve(name: &str, names: &[String], what: &str) -> Result<String, Strin
     }
 }
 
+/// Most runs of a sweep (grid points times samples): checked before the draws are made.
+pub const MAX_RUNS: usize = 100_000_000;
+
 /// The runs of a sweep.
 pub struct Plan {
     /// The varied parameters, in the order given.
     pub vary: Vec<Vary>,
     /// Grid points (outer) times samples (inner).
     grid_sizes: Vec<usize>,
-    /// The Monte Carlo draws: `draws[sample][k]` for the k-th `~` parameter.
-    draws: Vec<Vec<f64>>,
+    /// The Monte Carlo draws, flat: `draws[sample * n_mc + k]` for the k-th `~` parameter.
+    draws: Vec<f64>,
+    /// The number of `~` parameters (the stride of `draws`).
+    n_mc: usize,
     /// Monte Carlo samples per grid point (1 without `~` parameters).
     pub samples: usize,
     /// Runs in all.
@@ -224,6 +229,36 @@ impl Plan {
             }
             (s, _) => s.unwrap_or(1),
         };
+        // The size is checked before anything is drawn or allocated.
+        let grid_sizes: Vec<usize> = vary
+            .iter()
+            .filter_map(|v| match &v.values {
+                Values::Grid(g) => Some(g.len()),
+                Values::Dist(_) => None,
+            })
+            .collect();
+        let total = grid_sizes
+            .iter()
+            .try_fold(samples, |acc, n| acc.checked_mul(*n))
+            .filter(|t| *t <= MAX_RUNS)
+            .ok_or_else(|| {
+                let grid = if grid_sizes.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        " times a grid of {}",
+                        grid_sizes
+                            .iter()
+                            .map(|n| n.to_string())
+                            .collect::<Vec<_>>()
+                            .join(" x ")
+                    )
+                };
+                format!(
+                    "the sweep has more than {} million runs ({samples} samples{grid}); the limit is checked before any draw",
+                    MAX_RUNS / 1_000_000,
+                )
+            })?;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let dists: Vec<Dist> = vary
             .iter()
@@ -232,10 +267,9 @@ impl Plan {
                 Values::Grid(_) => None,
             })
             .collect();
-        let mut draws = Vec::with_capacity(if n_mc > 0 { samples } else { 0 });
+        let mut draws = Vec::with_capacity(if n_mc > 0 { samples * n_mc } else { 0 });
         if n_mc > 0 {
             for _ in 0..samples {
-                let mut row = Vec::with_capacity(dists.len());
                 for d in &dists {
                     let x = match *d {
                         Dist::Normal(m, s) => rand_distr::Normal::new(m, s)
@@ -248,27 +282,15 @@ impl Plan {
                             .map_err(|e| e.to_string())?
                             .sample(&mut rng),
                     };
-                    row.push(x);
+                    draws.push(x);
                 }
-                draws.push(row);
             }
         }
-        let grid_sizes: Vec<usize> = vary
-            .iter()
-            .filter_map(|v| match &v.values {
-                Values::Grid(g) => Some(g.len()),
-                Values::Dist(_) => None,
-            })
-            .collect();
-        let total = grid_sizes
-            .iter()
-            .try_fold(samples, |acc, n| acc.checked_mul(*n))
-            .filter(|t| *t <= 100_000_000)
-            .ok_or("the sweep has more than 100 million runs")?;
         Ok(Plan {
             vary,
             grid_sizes,
             draws,
+            n_mc,
             samples,
             total,
         })
@@ -294,7 +316,7 @@ impl Plan {
                 }
                 Values::Dist(_) => {
                     mk += 1;
-                    self.draws[sample][mk - 1]
+                    self.draws[sample * self.n_mc + mk - 1]
                 }
             })
             .collect()
