@@ -59,6 +59,9 @@ pub struct DiagramArgs {
 
 /// `powerbond diagram`.
 pub fn diagram(a: DiagramArgs) -> Result<(), Failure> {
+    if let Some(out) = &a.out {
+        crate::output::refuse_input(out, &[&a.file], "--out")?;
+    }
     let mut spec = powerbond::model::read_model_file(&a.file).map_err(failure)?;
     for s in &a.set {
         let (name, value) = crate::parse_set(s)?;

@@ -286,7 +286,17 @@ fn main() -> ExitCode {
             None => ExitCode::SUCCESS,
         },
         Err(f) => {
-            eprintln!("error: {:#}", f.err);
+            // A bare I/O error (no file named) is a write to standard output: every file
+            // read or written names its path (powerbond::io).
+            if let Some(e) = f.err.downcast_ref::<std::io::Error>() {
+                if e.kind() == std::io::ErrorKind::BrokenPipe {
+                    // the reader stopped (`| head`): end quietly, as after SIGPIPE
+                    return ExitCode::from(141);
+                }
+                eprintln!("error: writing to standard output: {e}");
+                return ExitCode::from(exit_code(Exit::Io));
+            }
+            eprintln!("error: {}", term(&format!("{:#}", f.err)));
             let code = match signals::caught() {
                 Some((_, code)) => code,
                 None => exit_code(f.exit),
@@ -294,6 +304,22 @@ fn main() -> ExitCode {
             ExitCode::from(code)
         }
     }
+}
+
+/// Untrusted text for the terminal: control characters (ESC sequences) escaped, line
+/// breaks kept ([`powerbond::io::terminal_text`]).
+fn term(s: &str) -> std::borrow::Cow<'_, str> {
+    powerbond::io::terminal_text(s)
+}
+
+/// One name for the terminal, every control character escaped.
+fn tname(s: &str) -> std::borrow::Cow<'_, str> {
+    powerbond::io::terminal(s)
+}
+
+/// Names joined with ", ", each escaped for the terminal.
+fn tnames(v: &[String]) -> String {
+    v.iter().map(|n| tname(n)).collect::<Vec<_>>().join(", ")
 }
 
 /// An interruption by SIGINT or SIGTERM (exit 130 or 143).
@@ -330,7 +356,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             let model = load(&file)?;
             let sys = compile_model(&model, false)?;
             let mut o = std::io::stdout().lock();
-            writeln!(o, "model {}: OK", model.name)?;
+            writeln!(o, "model {}: OK", tname(&model.name))?;
             writeln!(
                 o,
                 "  {} elements, {} bonds, {} signal equations, {} parameters",
@@ -343,14 +369,14 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 o,
                 "  {} states: {}",
                 sys.n_states(),
-                sys.state_names().join(", ")
+                tnames(sys.state_names())
             )?;
-            writeln!(o, "  outputs: {}", sys.output_names().join(", "))?;
+            writeln!(o, "  outputs: {}", tnames(sys.output_names()))?;
             if !sys.report.derivative.is_empty() {
                 writeln!(
                     o,
                     "  derivative causality (eliminated): {}",
-                    sys.report.derivative.join(", ")
+                    tnames(&sys.report.derivative)
                 )?;
             }
             for l in sys.report.loops.iter().filter(|l| !l.derivative) {
@@ -362,8 +388,8 @@ fn run(cli: Cli) -> Result<(), Failure> {
                     } else {
                         "solved exactly"
                     },
-                    l.elements.join(", "),
-                    l.unknowns.join(", ")
+                    tnames(&l.elements),
+                    tnames(&l.unknowns)
                 )?;
             }
         }
@@ -371,16 +397,16 @@ fn run(cli: Cli) -> Result<(), Failure> {
             let model = load(&file)?;
             let sys = compile_model(&model, false)?;
             let mut o = std::io::stdout().lock();
-            write!(o, "{}", causality_text(&sys, steps))?;
+            write!(o, "{}", term(&causality_text(&sys, steps)))?;
         }
         Command::Equations { file, latex } => {
             let model = load(&file)?;
             let sys = compile_model(&model, false)?;
             let mut o = std::io::stdout().lock();
             if latex {
-                write!(o, "{}", sys.equations_latex())?;
+                write!(o, "{}", term(&sys.equations_latex()))?;
             } else {
-                write!(o, "{}", sys.equations_text())?;
+                write!(o, "{}", term(&sys.equations_text()))?;
             }
         }
         Command::Simulate(a) => simulate(a)?,
@@ -639,6 +665,11 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         Some(p) => Some(quick_plot::image_format(p, "--plot")?),
         None => None,
     };
+    for (flag, out) in [("--out", &a.out), ("--plot", &a.plot)] {
+        if let Some(out) = out {
+            output::refuse_input(out, &[&a.file], flag)?;
+        }
+    }
     let model = load_with(&a.file, &a.set)?;
     let sys = compile_model(&model, a.energy)?;
     let method = match &a.solver {
@@ -686,7 +717,7 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
     if !a.quiet {
         for (n, u) in result.names.iter().zip(&result.units) {
             if u.is_unknown() {
-                eprintln!("note: the unit of output '{n}' is not known (no unit in the CSV header; docs/plotting.md)");
+                eprintln!("note: the unit of output '{}' is not known (no unit in the CSV header; docs/plotting.md)", tname(n));
             }
         }
     }
@@ -705,7 +736,7 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         }
     }
     for w in &solution.warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", term(&w.to_string()));
     }
     if let Some(e) = solution.error {
         let kept = solution.t.last().copied().unwrap_or(opts.t0);

@@ -30,3 +30,21 @@ pub fn save_csv(sim: &powerbond::sim::SimResult, path: &Path) -> anyhow::Result<
     powerbond::io::write_atomic(path, |w| sim.write_csv(w))?;
     Ok(())
 }
+
+/// Refuse an output path that is one of the inputs (`simulate m.toml -o m.toml` would
+/// overwrite the model): the same file after resolving links and `..`.
+pub fn refuse_input(out: &Path, inputs: &[&Path], flag: &str) -> Result<(), crate::Failure> {
+    let Ok(o) = std::fs::canonicalize(out) else {
+        return Ok(()); // a new file is no input
+    };
+    for i in inputs {
+        if std::fs::canonicalize(i).is_ok_and(|i| i == o) {
+            return Err(crate::bad_input(anyhow::anyhow!(
+                "{flag} {}: the output is an input of this command ({}); choose another file",
+                out.display(),
+                i.display()
+            )));
+        }
+    }
+    Ok(())
+}

@@ -34,11 +34,9 @@ pub fn sim_bar(label: &str, quiet: bool) -> SimBar {
     if let Ok(s) = ProgressStyle::with_template("{msg} [{bar:30}] ETA {eta}") {
         pb.set_style(s.progress_chars("=> "));
     }
-    pb.set_message(label.to_string());
-    SimBar {
-        pb,
-        label: label.to_string(),
-    }
+    let label = powerbond::io::terminal(label).into_owned();
+    pb.set_message(label.clone());
+    SimBar { pb, label }
 }
 
 /// A bar of the simulated time, with the run's name.

@@ -106,6 +106,7 @@ pub fn csv(a: PlotArgs) -> Result<(), Failure> {
         .clone()
         .unwrap_or_else(|| a.file.with_extension("png"));
     let format = image_format(&out, "--out")?;
+    crate::output::refuse_input(&out, &[&a.file], "--out")?;
     let place = a.file.display().to_string();
     let bytes = powerbond::io::read_bounded(&a.file, powerbond::io::MAX_TABLE_BYTES)
         .map_err(|e| bad_input(anyhow!("reading {e}")))?;
@@ -144,6 +145,9 @@ pub fn csv(a: PlotArgs) -> Result<(), Failure> {
     });
     let fig = plot::time_panels(&title, table.time(), &signals);
     write(&fig, &out, format)?;
-    println!("plot: {}", out.display());
+    std::io::Write::write_all(
+        &mut std::io::stdout().lock(),
+        format!("plot: {}\n", crate::term(&out.display().to_string())).as_bytes(),
+    )?;
     Ok(())
 }

@@ -99,6 +99,8 @@ pub fn run_all(
 ) -> Result<Outcome, Failure> {
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("creating the output folder {}", opts.out.display()))?;
+    // held until summary.csv is written: a second `run` into this folder is refused
+    let _lock = powerbond::io::FolderLock::acquire(&opts.out)?;
     let mut out = Outcome {
         checks: Vec::new(),
         failures: Vec::new(),
@@ -137,13 +139,21 @@ pub fn run_all(
             .cloned()
             .collect();
         if !opts.quiet {
-            eprintln!("running {} ({})", ex.name, ex.description);
+            eprintln!(
+                "running {} ({})",
+                crate::tname(&ex.name),
+                crate::tname(&ex.description)
+            );
         }
         let res = match crate::progress::run_experiment(&ex, source.as_ref(), &set, opts.quiet) {
             Ok(r) => r,
             Err(e) => {
                 out.input_errors.push((ex.name.clone(), e.to_string()));
-                eprintln!("error: {}: {e}", ex.name);
+                eprintln!(
+                    "error: {}: {}",
+                    crate::tname(&ex.name),
+                    crate::term(&e.to_string())
+                );
                 continue;
             }
         };
@@ -163,7 +173,7 @@ pub fn run_all(
         write_outputs(&res, opts)?;
         out.finished += 1;
         if let Some(e) = &res.error {
-            eprintln!("error: {}: {e}", ex.name);
+            eprintln!("error: {}: {}", crate::tname(&ex.name), crate::term(e));
             out.failures.push((ex.name.clone(), e.clone()));
         }
         if !opts.quiet {
@@ -184,9 +194,23 @@ pub fn run_all(
         experiment::warnings_csv(&out.warnings).as_bytes(),
     )?;
     if !opts.quiet {
-        print!("{}", experiment::summary_table(&out.checks));
-        print!("{}", experiment::warnings_text(&out.warnings));
-        println!("written to {}", opts.out.display());
+        use std::io::Write as _;
+        let mut o = std::io::stdout().lock();
+        write!(
+            o,
+            "{}",
+            crate::term(&experiment::summary_table(&out.checks))
+        )?;
+        write!(
+            o,
+            "{}",
+            crate::term(&experiment::warnings_text(&out.warnings))
+        )?;
+        writeln!(
+            o,
+            "written to {}",
+            crate::term(&opts.out.display().to_string())
+        )?;
     }
     Ok(out)
 }

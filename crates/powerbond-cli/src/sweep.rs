@@ -137,6 +137,17 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
     let indices = sw.indices();
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("creating the output folder {}", a.out.display()))?;
+    // held until the table is written: a second process writing this table is refused
+    let _lock = powerbond::io::FolderLock::acquire_named(&a.out, &sw.lock_name())?;
+    let removed = sw
+        .remove_stale_runs(&a.out.join("runs"), a.trajectories)
+        .map_err(sweep_failure)?;
+    if removed > 0 && !a.quiet {
+        eprintln!(
+            "note: removed {removed} trajectory files of an earlier sweep from {}",
+            a.out.join("runs").display()
+        );
+    }
     let opts = SweepRunOptions {
         jobs: a.jobs,
         runs_dir: a.trajectories.then(|| a.out.join("runs")),
@@ -151,7 +162,7 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
         eprintln!(
             "sweep {} of {}: {} runs{} on {} threads",
             sw.id,
-            ex.name,
+            crate::tname(&ex.name),
             indices.len(),
             match shard {
                 Some((i, n)) => format!(" (shard {i}/{n} of {})", sw.plan.total),
@@ -203,7 +214,7 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
         for w in &written {
             let _ = writeln!(o, "written {w}");
         }
-        print!("{o}");
+        std::io::Write::write_all(&mut std::io::stdout().lock(), crate::term(&o).as_bytes())?;
     }
     if failed > 0 {
         return Err(crate::failed(anyhow!(
@@ -330,6 +341,8 @@ fn draw_plot(t: &Table, metric: &str, param: &str, dir: &Path) -> anyhow::Result
 
 /// `powerbond merge`.
 pub fn merge(a: MergeArgs) -> Result<(), Failure> {
+    let inputs: Vec<&Path> = a.tables.iter().map(PathBuf::as_path).collect();
+    crate::output::refuse_input(&a.out, &inputs, "--out")?;
     let mut tables = Vec::new();
     for f in &a.tables {
         let text = powerbond::io::read_text_bounded(f, powerbond::io::MAX_TABLE_BYTES)
@@ -376,16 +389,17 @@ pub fn merge(a: MergeArgs) -> Result<(), Failure> {
         written.extend(draw_plot(&merged, &mc, &p, &dir)?);
     }
     if !a.quiet {
-        println!(
-            "merged {} tables: {} of {} runs of sweep {}",
+        let mut o = format!(
+            "merged {} tables: {} of {} runs of sweep {}\n",
             tables.len(),
             m.runs,
             m.total,
             m.id
         );
         for w in written {
-            println!("written {w}");
+            let _ = writeln!(o, "written {w}");
         }
+        std::io::Write::write_all(&mut std::io::stdout().lock(), crate::term(&o).as_bytes())?;
     }
     Ok(())
 }

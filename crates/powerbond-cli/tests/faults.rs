@@ -164,7 +164,7 @@ fn listing(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n != ".powerbond.lock")
+        .filter(|n| !(n.starts_with('.') && n.ends_with(".lock")))
         .collect();
     v.sort();
     v
@@ -485,4 +485,376 @@ fn a_result_too_large_for_memory_and_a_huge_sample_are_refused_at_once() {
         "{}",
         stderr(&o)
     );
+}
+
+// ---------------------------------------------------------------------------------------
+// Item 3: one process per output folder (per table for sweeps); no stale run files.
+
+/// Wait until `path` exists (the first process has taken its lock), at most 20 s.
+fn wait_for(path: &Path) {
+    let start = Instant::now();
+    while !path.exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "{} never appeared",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn a_second_process_into_the_same_output_is_refused() {
+    let dir = temp_dir("lock");
+    std::fs::copy(
+        example("examples/verification/rc_discharge.toml"),
+        dir.join("rc.toml"),
+    )
+    .unwrap();
+    let exp = rc_experiment(&dir, "lock_rc", "rc.toml", 1.0);
+    let out = dir.join("out");
+    let sweep = |n: &str| -> Vec<String> {
+        [
+            "sweep",
+            p(&exp),
+            "--vary",
+            &format!("R=1:2:{n}"),
+            "--out",
+            p(&out),
+            "--no-plots",
+            "--quiet",
+            "--jobs",
+            "1",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let first_args = sweep("100");
+    let mut first = Command::new(bin())
+        .args(&first_args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_for(&out.join(".sweep.csv.lock"));
+    std::thread::sleep(Duration::from_millis(300));
+    let second_args = sweep("3");
+    let args: Vec<&str> = second_args.iter().map(String::as_str).collect();
+    let o = run_within(&args, 20);
+    let _ = first.kill();
+    let _ = first.wait();
+    assert_code(&o, 1, "a second sweep into the same folder");
+    assert!(
+        stderr(&o).contains(&format!(
+            "the output folder {} is in use by another powerbond process (process {})",
+            p(&out),
+            first.id()
+        )),
+        "{}",
+        stderr(&o)
+    );
+    // the same for `run`
+    let batch_out = dir.join("batch-out");
+    let slow = dir.join("slow.toml");
+    long_hose_model(&dir);
+    std::fs::write(
+        &slow,
+        "[experiment]\nname = \"slow\"\nmodel = \"hose1000.toml\"\n[simulation]\nt_end = 30\n",
+    )
+    .unwrap();
+    let mut first = Command::new(bin())
+        .args([
+            "run",
+            p(&slow),
+            "--out",
+            p(&batch_out),
+            "--quiet",
+            "--no-plots",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_for(&batch_out.join(".powerbond.lock"));
+    std::thread::sleep(Duration::from_millis(300));
+    let o = run_within(
+        &[
+            "run",
+            p(&exp),
+            "--out",
+            p(&batch_out),
+            "--quiet",
+            "--no-plots",
+        ],
+        20,
+    );
+    let _ = first.kill();
+    let _ = first.wait();
+    assert_code(&o, 1, "a second run into the same folder");
+    assert!(
+        stderr(&o).contains("is in use by another powerbond process"),
+        "{}",
+        stderr(&o)
+    );
+    // a killed holder does not block the next run (the lock is the OS's)
+    let o = run_within(
+        &[
+            "run",
+            p(&exp),
+            "--out",
+            p(&batch_out),
+            "--quiet",
+            "--no-plots",
+        ],
+        60,
+    );
+    assert_code(&o, 0, "a run after the holder was killed");
+}
+
+#[test]
+fn a_smaller_sweep_into_an_old_folder_leaves_only_its_own_run_files() {
+    let dir = temp_dir("stale");
+    std::fs::copy(
+        example("examples/verification/rc_discharge.toml"),
+        dir.join("rc.toml"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("fast.toml"),
+        "[experiment]\nname = \"fast\"\nmodel = \"rc.toml\"\n[simulation]\nt_end = 1.0\n[[acceptance]]\nmetric = \"final\"\nsignal = \"q\"\nmax = 1.0\n",
+    )
+    .unwrap();
+    let exp = dir.join("fast.toml");
+    let out = dir.join("out");
+    let sweep = |vary: &str, traj: bool| {
+        let mut args = vec![
+            "sweep",
+            p(&exp),
+            "--vary",
+            vary,
+            "--out",
+            p(&out),
+            "--no-plots",
+            "--quiet",
+        ];
+        if traj {
+            args.push("--trajectories");
+        }
+        let o = run_within(&args, 120);
+        assert_code(&o, 0, vary);
+    };
+    sweep("R=1:2:12", true);
+    assert_eq!(listing(&out.join("runs")).len(), 12);
+    std::fs::write(out.join("runs").join("notes.txt"), "mine").unwrap();
+    sweep("R=1:2:3", true);
+    assert_eq!(
+        listing(&out.join("runs")),
+        ["notes.txt", "run-0.csv", "run-1.csv", "run-2.csv"]
+    );
+    sweep("R=1:2:2", false);
+    assert_eq!(listing(&out.join("runs")), ["notes.txt"]);
+}
+
+// ---------------------------------------------------------------------------------------
+// Item 7: untrusted text is escaped for the terminal and for each format.
+
+const EVIL_MODEL: &str = "[model]\nname = \"evil\\u001b[31mRED\\nline */ <&> -- \\\\ \\\"q\\\"\"\n[elements]\nC = { type = \"C\", C = 1 }\nJ = { type = \"0\" }\nR = { type = \"R\", R = 1 }\n[bonds]\nb1 = \"J -> C\"\nb2 = \"J -> R\"\n";
+
+#[test]
+fn control_characters_in_names_never_reach_the_terminal_or_break_a_format() {
+    let dir = temp_dir("escape");
+    let model = dir.join("evil.toml");
+    std::fs::write(&model, EVIL_MODEL).unwrap();
+    let o = run_within(&["check", p(&model)], 20);
+    assert_code(&o, 0, "check");
+    let out = stdout(&o);
+    assert!(!out.contains('\u{1b}'), "{out:?}");
+    assert!(
+        out.starts_with("model evil\\x1b[31mRED\\nline */ <&> -- \\ \"q\": OK\n"),
+        "{out:?}"
+    );
+    // an error message echoing a name
+    let o = run_within(&["simulate", p(&model), "--set", "a\u{1b}[2J=1"], 20);
+    assert_code(&o, 2, "--set of an unknown name");
+    assert!(!stderr(&o).contains('\u{1b}'), "{:?}", stderr(&o));
+    assert!(stderr(&o).contains("a\\x1b[2J"), "{}", stderr(&o));
+    // DOT: the name stays inside its comment and its string
+    let o = run_within(&["diagram", p(&model), "--format", "dot"], 20);
+    assert_code(&o, 0, "diagram --format dot");
+    let dot = stdout(&o);
+    assert!(!dot.chars().any(|c| c.is_control() && c != '\n'), "{dot:?}");
+    for l in dot.lines().take_while(|l| !l.starts_with("digraph")) {
+        assert!(
+            l.starts_with("// "),
+            "a line broke out of the comment: {l:?}"
+        );
+    }
+    let head = dot.lines().find(|l| l.starts_with("digraph")).unwrap();
+    assert_eq!(
+        head,
+        "digraph \"evil\\x1b[31mRED\\nline */ <&> -- \\\\ \\\"q\\\"\" {"
+    );
+    // SVG: well-formed XML with the name as text
+    let svg = dir.join("evil.svg");
+    let o = run_within(&["diagram", p(&model), "-o", p(&svg)], 60);
+    assert_code(&o, 0, "diagram to SVG");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let doc = roxmltree::Document::parse(&text).expect("the SVG is well-formed XML");
+    assert!(
+        doc.descendants().any(|n| n
+            .text()
+            .is_some_and(|t| t.contains("evil\\x1b[31mRED\\nline */ <&> -- \\ \"q\""))),
+        "the escaped name is not a text of the SVG"
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// Item 9: small ones.
+
+#[test]
+fn an_output_that_is_an_input_is_refused() {
+    let dir = temp_dir("same");
+    let model = dir.join("m.toml");
+    std::fs::copy(example("examples/verification/rc_discharge.toml"), &model).unwrap();
+    let before = std::fs::read(&model).unwrap();
+    for args in [
+        vec!["simulate", p(&model), "-o", p(&model)],
+        vec!["diagram", p(&model), "-o", p(&model)],
+    ] {
+        let o = run_within(&args, 20);
+        assert_code(&o, 2, &format!("{args:?}"));
+        assert!(
+            stderr(&o).contains("the output is an input of this command"),
+            "{}",
+            stderr(&o)
+        );
+    }
+    // through another spelling of the same path
+    let other = format!(
+        "{}/../{}/m.toml",
+        p(&dir),
+        dir.file_name().unwrap().to_str().unwrap()
+    );
+    let o = run_within(&["simulate", p(&model), "-o", &other], 20);
+    assert_code(&o, 2, "simulate -o the model by another path");
+    assert_eq!(
+        std::fs::read(&model).unwrap(),
+        before,
+        "the model was overwritten"
+    );
+}
+
+#[test]
+fn a_closed_pipe_ends_quietly_and_a_failed_stdout_says_so() {
+    let model = example("examples/verification/rc_discharge.toml");
+    let mut child = Command::new(bin())
+        .args(["simulate", p(&model), "--dt-out", "1e-5", "--quiet"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 16];
+    std::io::Read::read_exact(child.stdout.as_mut().unwrap(), &mut first).unwrap();
+    drop(child.stdout.take()); // `| head -c 16`
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(141), "{}", stderr(&o));
+    assert_eq!(stderr(&o), "", "a closed pipe is not an error to report");
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let o = Command::new(bin())
+        .args(["simulate", p(&model)])
+        .stdout(full)
+        .output()
+        .unwrap();
+    assert_code(&o, 1, "simulate > /dev/full");
+    assert!(
+        stderr(&o).contains("error: writing to standard output: No space left on device"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn merge_refuses_bad_cells_nul_bytes_and_an_output_among_its_inputs() {
+    let dir = temp_dir("merge");
+    std::fs::copy(
+        example("examples/verification/rc_discharge.toml"),
+        dir.join("rc.toml"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("fast.toml"),
+        "[experiment]\nname = \"fast\"\nmodel = \"rc.toml\"\n[simulation]\nt_end = 1.0\n[[acceptance]]\nmetric = \"final\"\nsignal = \"q\"\nmax = 1.0\n",
+    )
+    .unwrap();
+    let exp = dir.join("fast.toml");
+    for i in 1..=2 {
+        let o = run_within(
+            &[
+                "sweep",
+                p(&exp),
+                "--vary",
+                "R=1:2:4",
+                "--shard",
+                &format!("{i}/2"),
+                "--out",
+                p(&dir),
+                "--no-plots",
+                "--quiet",
+            ],
+            120,
+        );
+        assert_code(&o, 0, "a shard");
+    }
+    let s1 = dir.join("sweep-shard-1-of-2.csv");
+    let s2 = dir.join("sweep-shard-2-of-2.csv");
+    let o = run_within(&["merge", p(&s1), p(&s2), "--out", p(&s2)], 20);
+    assert_code(&o, 2, "merge --out one of its inputs");
+    assert!(
+        stderr(&o).contains("the output is an input of this command"),
+        "{}",
+        stderr(&o)
+    );
+    let good = std::fs::read_to_string(&s1).unwrap();
+    let data_line = good.lines().position(|l| l.starts_with("0,")).unwrap() + 1;
+    for (bad, what, col) in [
+        (
+            good.replace("\n0,1,ok,", "\n0,abc,ok,"),
+            "column 'R': 'abc' is not a number",
+            3,
+        ),
+        (
+            good.replace("\n0,1,ok,", "\n0,1,fine,"),
+            "column 'status': 'fine' is not a status",
+            5,
+        ),
+        (
+            good.replace("\n0,1,ok,", "\n0,1,ok\u{0},"),
+            "a control character (\\x00)",
+            7,
+        ),
+    ] {
+        let f = dir.join("bad.csv");
+        std::fs::write(&f, bad).unwrap();
+        let o = run_within(
+            &["merge", p(&f), p(&s2), "--out", p(&dir.join("m.csv"))],
+            20,
+        );
+        assert_code(&o, 2, what);
+        let place = format!("{}:{data_line}:{col}: ", p(&f));
+        assert!(
+            stderr(&o).contains(&format!("{place}{what}"))
+                || stderr(&o).contains(&place) && stderr(&o).contains(what),
+            "expected '{place}{what}' in {}",
+            stderr(&o)
+        );
+    }
+    let o = run_within(
+        &["merge", p(&s1), p(&s2), "--out", p(&dir.join("m.csv"))],
+        20,
+    );
+    assert_code(&o, 0, "the good shards merge");
 }

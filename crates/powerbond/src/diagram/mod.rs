@@ -264,7 +264,11 @@ impl Graph {
     /// Graphviz DOT.
     fn to_dot(&self, dir: Direction) -> String {
         let mut s = String::new();
-        let _ = writeln!(s, "// {}: bond graph drawn by powerbond", self.title);
+        let _ = writeln!(
+            s,
+            "// {}: bond graph drawn by powerbond",
+            crate::io::escape::comment(&self.title)
+        );
         let _ = writeln!(
             s,
             "// half-arrow: positive power direction; tee: causal stroke at the element \
@@ -347,14 +351,13 @@ impl Graph {
         }
         let mut rec = Recorder::default();
         // layout-rs checks its own invariants with assertions; report a failure of the
-        // layout as an error rather than a crash.
-        let hook = std::panic::take_hook();
-        std::panic::set_hook(Box::new(|_| {}));
+        // layout as an error rather than a crash. The process's panic hook is left alone
+        // (swapping it would be process-wide, racing other threads of a library user):
+        // such a panic's message goes to standard error as any panic's would.
         let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
             vg.do_it(false, false, false, &mut rec);
             rec
         }));
-        std::panic::set_hook(hook);
         let rec = run.map_err(|_| DiagramError::Layout(self.title.clone()))?;
         Ok(self.render(&rec))
     }
@@ -776,19 +779,10 @@ fn text_width(t: &str, font: f64) -> f64 {
     t.chars().count() as f64 * font * 0.58
 }
 
+/// SVG text and attribute values ([`crate::io::xml_text`]: entities, control characters
+/// escaped).
 fn xml(t: &str) -> String {
-    let mut s = String::with_capacity(t.len());
-    for c in t.chars() {
-        match c {
-            '&' => s.push_str("&amp;"),
-            '<' => s.push_str("&lt;"),
-            '>' => s.push_str("&gt;"),
-            '"' => s.push_str("&quot;"),
-            '\'' => s.push_str("&apos;"),
-            c => s.push(c),
-        }
-    }
-    s
+    crate::io::xml_text(t).into_owned()
 }
 
 /// A string usable as an XML id (letters, digits, `-`, `_`, `.`).
@@ -804,16 +798,7 @@ fn xml_id(t: &str) -> String {
         .collect()
 }
 
+/// A quoted DOT string ([`crate::io::dot_string`]).
 fn dot_quote(t: &str) -> String {
-    let mut s = String::from("\"");
-    for c in t.chars() {
-        match c {
-            '"' => s.push_str("\\\""),
-            '\\' => s.push_str("\\\\"),
-            '\n' => s.push_str("\\n"),
-            c => s.push(c),
-        }
-    }
-    s.push('"');
-    s
+    format!("\"{}\"", crate::io::dot_string(t))
 }

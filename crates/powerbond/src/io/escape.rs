@@ -46,6 +46,24 @@ pub fn terminal(s: &str) -> Cow<'_, str> {
     Cow::Owned(out)
 }
 
+/// [`terminal`] keeping line breaks and tabs: for a block of text printed whole (a
+/// table, a report, an error message of several lines) whose layout uses them.
+pub fn terminal_text(s: &str) -> Cow<'_, str> {
+    let esc = |c: char| is_control(c) && c != '\n' && c != '\t';
+    if !s.chars().any(esc) {
+        return Cow::Borrowed(s);
+    }
+    let mut out = String::with_capacity(s.len() + 8);
+    for c in s.chars() {
+        if esc(c) {
+            push_escape(&mut out, c);
+        } else {
+            out.push(c);
+        }
+    }
+    Cow::Owned(out)
+}
+
 /// A CSV field (RFC 4180): quoted when it holds a comma, a quote, a line break, a `#`
 /// (a comment mark for readers such as `pandas.read_csv(comment="#")`), a space at
 /// either end, or is empty-looking; quotes doubled. Other control characters are

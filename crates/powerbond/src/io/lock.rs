@@ -61,7 +61,14 @@ impl std::error::Error for LockError {}
 impl FolderLock {
     /// Lock the folder `dir` (which must exist), or say who holds it.
     pub fn acquire(dir: &Path) -> Result<FolderLock, LockError> {
-        let path = dir.join(LOCK_FILE);
+        FolderLock::acquire_named(dir, LOCK_FILE)
+    }
+
+    /// Lock one set of outputs in `dir` with the lock file `name` (a sweep shard locks
+    /// `.sweep-shard-I-of-N.csv.lock`, so the shards of one sweep may share a folder
+    /// while two processes writing the same table may not).
+    pub fn acquire_named(dir: &Path, name: &str) -> Result<FolderLock, LockError> {
+        let path = dir.join(name);
         let io = |source| LockError::Io {
             path: path.clone(),
             source,

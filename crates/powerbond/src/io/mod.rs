@@ -13,7 +13,7 @@ pub mod lock;
 pub mod read;
 pub mod write;
 
-pub use escape::{csv_field, dot_string, latex_text, terminal, xml_text};
+pub use escape::{csv_field, dot_string, latex_text, terminal, terminal_text, xml_text};
 pub use lock::{FolderLock, LockError};
 pub use read::{read_bounded, read_text_bounded, ReadError, MAX_TABLE_BYTES};
 pub use write::{write_atomic, AtomicFile, WriteError};

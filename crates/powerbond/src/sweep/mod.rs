@@ -571,8 +571,25 @@ impl Sweep {
                 )
             })
             .collect();
-        // A signal's unit is not known before a run (see `metric_unit`).
-        let metric_units: Vec<String> = metrics.iter().map(|m| metric_unit(m, None)).collect();
+        // A metric in its signal's unit (max(x), final(x)) takes the output's unit
+        // inferred from the model (`System::output_units`, the CSV header's unit).
+        let out_names: Vec<String> = model.outputs.iter().map(|o| o.name.clone()).collect();
+        let out_units = crate::compile::output_units::output_units(&model, &out_names, false);
+        let metric_units: Vec<String> = metrics
+            .iter()
+            .zip(&ex.acceptance)
+            .map(|(m, a)| {
+                let unit = a.signal.as_ref().and_then(|s| {
+                    out_names
+                        .iter()
+                        .position(|n| n == s)
+                        .and_then(|k| out_units.get(k))
+                        .filter(|u| !u.is_unknown())
+                        .map(|u| u.symbol().to_string())
+                });
+                metric_unit(m, unit.as_deref())
+            })
+            .collect();
 
         let mut key = spec.experiment_text.as_bytes().to_vec();
         key.extend_from_slice(src.text.as_bytes());
@@ -666,6 +683,55 @@ impl Sweep {
             Some((i, n)) => format!("sweep-shard-{i}-of-{n}.csv"),
             None => "sweep.csv".into(),
         }
+    }
+
+    /// The lock file of this sweep's output folder: `.sweep.csv.lock`, or
+    /// `.sweep-shard-I-of-N.csv.lock` for a shard (the shards of one sweep may write into
+    /// one folder, two processes writing the same table may not; [`crate::io::lock`]).
+    pub fn lock_name(&self) -> String {
+        format!(".{}.lock", self.table_name())
+    }
+
+    /// The trajectory file name of run `r` (`run-007.csv`, zero-padded to the digits of
+    /// the last run index).
+    pub fn run_file_name(&self, r: usize) -> String {
+        let width = format!("{}", self.plan.total.saturating_sub(1)).len();
+        format!("run-{r:0width$}.csv")
+    }
+
+    /// Remove from `runs_dir` the trajectory files (`run-DIGITS.csv`) that are not files
+    /// of this sweep, so that an earlier, larger sweep's files do not look like part of
+    /// this one; with `keep_own` false (no trajectories asked for) every run file goes.
+    /// Returns how many were removed. Other files are left alone.
+    pub fn remove_stale_runs(&self, runs_dir: &Path, keep_own: bool) -> Result<usize, SweepError> {
+        let entries = match std::fs::read_dir(runs_dir) {
+            Ok(e) => e,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
+            Err(e) => return Err(SweepError::io("reading", runs_dir, e)),
+        };
+        let width = format!("{}", self.plan.total.saturating_sub(1)).len();
+        let mut removed = 0;
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let Some(digits) = name
+                .strip_prefix("run-")
+                .and_then(|n| n.strip_suffix(".csv"))
+            else {
+                continue;
+            };
+            if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+                continue;
+            }
+            let own = keep_own
+                && digits.len() == width
+                && digits.parse::<usize>().is_ok_and(|r| r < self.plan.total);
+            if !own {
+                let path = entry.path();
+                std::fs::remove_file(&path).map_err(|e| SweepError::io("removing", &path, e))?;
+                removed += 1;
+            }
+        }
+        Ok(removed)
     }
 
     /// The threads `opts` asks for, for this many runs, at most

@@ -12,7 +12,7 @@ use std::path::Path;
 /// A CSV field: quoted when it holds a comma, a quote, a space or a `#` (so that readers
 /// skipping `#` comments keep it); newlines become spaces.
 pub fn field(s: &str) -> String {
-    let s = s.replace(['\n', '\r'], " ");
+    let s = crate::io::terminal(&s.replace(['\n', '\r'], " ")).into_owned();
     if s.contains([',', '"', ' ', '#']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {
@@ -25,6 +25,78 @@ pub fn field(s: &str) -> String {
 pub fn split_csv(line: &str) -> Vec<String> {
     crate::sim::csv::split_fields(line)
 }
+/// The 1-based character column where each field of a CSV line starts (quote-aware, as
+/// [`split_csv`]).
+fn field_starts(line: &str) -> Vec<usize> {
+    let mut starts = vec![1];
+    let mut quoted = false;
+    let mut chars = line.chars().enumerate().peekable();
+    while let Some((i, c)) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek().map(|p| p.1) == Some('"') => {
+                chars.next();
+            }
+            '"' => quoted = !quoted,
+            ',' if !quoted => starts.push(i + 2),
+            _ => {}
+        }
+    }
+    starts
+}
+
+/// Check the cells of a data row: no NUL or other control character anywhere, the
+/// varied values and the metric values numbers (a metric may be empty: not computed),
+/// the status `ok`, `failed` or `interrupted`, the pass cells `PASS`, `FAIL` or empty.
+/// `at` is `file:line`; the message adds the column.
+fn check_cells(at: &str, line: &str, columns: &[String]) -> Result<(), SweepError> {
+    if let Some((i, c)) = line.chars().enumerate().find(|(_, c)| c.is_control()) {
+        return Err(SweepError::invalid(format!(
+            "{at}:{}: a control character ({}) in the table: not a sweep table written by powerbond",
+            i + 1,
+            crate::io::terminal(&c.to_string())
+        )));
+    }
+    let cells = split_csv(line);
+    let starts = field_starts(line);
+    let status = columns
+        .iter()
+        .position(|c| c == "status")
+        .unwrap_or(columns.len());
+    let bad = |k: usize, what: &str| {
+        SweepError::invalid(format!(
+            "{at}:{}: column '{}': '{}' {what}",
+            starts.get(k).copied().unwrap_or(1),
+            columns[k],
+            crate::io::terminal(cells[k].trim())
+        ))
+    };
+    let n = columns.len();
+    for (k, cell) in cells.iter().enumerate().take(n) {
+        let v = cell.trim();
+        let numeric = |v: &str| v.parse::<f64>().is_ok();
+        if k == 0 {
+            continue; // the run index, checked by the caller
+        } else if k < status {
+            if !numeric(v) {
+                return Err(bad(k, "is not a number"));
+            }
+        } else if k == status {
+            if !matches!(v, "ok" | "failed" | "interrupted") {
+                return Err(bad(k, "is not a status (ok, failed, interrupted)"));
+            }
+        } else if k + 1 == n {
+            // the message: any text
+        } else if k + 2 == n || columns[k].ends_with("_pass") {
+            if !matches!(v, "PASS" | "FAIL" | "") {
+                return Err(bad(k, "is not PASS or FAIL"));
+            }
+        } else if !v.is_empty() && !numeric(v) {
+            return Err(bad(k, "is not a number"));
+        }
+    }
+    Ok(())
+}
+
 /// The column header of a sweep table.
 pub fn columns(params: &[String], metrics: &[String]) -> String {
     let mut c = vec!["run".to_string()];
@@ -101,6 +173,16 @@ impl Table {
     /// Read a table from its text (`file` names it in messages).
     pub fn parse(text: &str, file: &Path) -> Result<Table, SweepError> {
         let place = file.display();
+        for (n, l) in text.lines().enumerate() {
+            if let Some((i, c)) = l.chars().enumerate().find(|(_, c)| c.is_control()) {
+                return Err(SweepError::invalid(format!(
+                    "{place}:{}:{}: a control character ({}) in the table: not a sweep table written by powerbond",
+                    n + 1,
+                    i + 1,
+                    crate::io::terminal(&c.to_string())
+                )));
+            }
+        }
         let mut header = Vec::new();
         let mut lines = text.lines().enumerate();
         let mut columns_line = None;
@@ -160,6 +242,7 @@ impl Table {
                     columns.len()
                 )));
             }
+            check_cells(&format!("{place}:{}", n + 1), l, &columns)?;
             rows.push((idx, l.to_string()));
         }
         Ok(Table {
