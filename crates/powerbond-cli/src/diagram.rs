@@ -90,8 +90,12 @@ pub fn diagram(a: DiagramArgs) -> Result<(), Failure> {
             Format::Dot => d::Format::Dot,
         },
     )
-    // A failed layout is an internal problem (exit 1), as before.
-    .map_err(anyhow::Error::from)?;
+    // A failed layout is an internal problem (exit 1), as before; a graph too large for
+    // the SVG layout is bad input (exit 2).
+    .map_err(|e| match e {
+        d::DiagramError::TooLarge { .. } => crate::bad_input(e),
+        e => Failure::from(anyhow::Error::from(e)),
+    })?;
     match &a.out {
         Some(p) => crate::output::save(p, text.as_bytes())?,
         None => std::io::stdout().lock().write_all(text.as_bytes())?,

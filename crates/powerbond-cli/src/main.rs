@@ -2,7 +2,8 @@
 //!
 //! Exit codes: 0 success; 1 an I/O or internal problem; 2 bad input (model file,
 //! arguments, parameters); 3 the simulation or analysis failed (what was computed is still
-//! written); 4 an acceptance figure of an experiment failed.
+//! written); 4 an acceptance figure of an experiment failed; 130/143 interrupted by
+//! SIGINT/SIGTERM (what was computed is written); 141 standard output closed by its reader.
 
 mod analysis_cmd;
 mod cli_docs;

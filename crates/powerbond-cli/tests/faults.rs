@@ -11,27 +11,25 @@ use std::time::{Duration, Instant};
 /// Run the binary with `args`, killed after `secs` (a test that would block forever on a
 /// FIFO fails instead of hanging).
 fn run_within(args: &[&str], secs: u64) -> Output {
-    let mut child = Command::new(bin())
+    let child = Command::new(bin())
         .args(args)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("cannot run the powerbond binary");
-    let start = Instant::now();
-    loop {
-        if child.try_wait().expect("waiting").is_some() {
-            return child.wait_with_output().expect("output");
+    let pid = child.id();
+    // collect the output on a thread (a large output must not fill the pipe and block)
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    match rx.recv_timeout(Duration::from_secs(secs)) {
+        Ok(o) => o.expect("output"),
+        Err(_) => {
+            let _ = Command::new("kill").arg("-9").arg(pid.to_string()).status();
+            panic!("{args:?} did not finish within {secs} s (blocked?)");
         }
-        if start.elapsed() > Duration::from_secs(secs) {
-            let _ = child.kill();
-            let o = child.wait_with_output().expect("output");
-            panic!(
-                "{args:?} did not finish within {secs} s (blocked?)\nstderr:\n{}",
-                stderr(&o)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
     }
 }
 
@@ -857,4 +855,27 @@ fn merge_refuses_bad_cells_nul_bytes_and_an_output_among_its_inputs() {
         20,
     );
     assert_code(&o, 0, "the good shards merge");
+}
+
+// ---------------------------------------------------------------------------------------
+// Item 6 (diagram): a graph too large for the SVG layout is refused at once.
+
+#[test]
+fn a_diagram_too_large_for_the_svg_layout_is_refused_at_once() {
+    let dir = temp_dir("bigdiagram");
+    let model = long_hose_model(&dir); // 1,000 segments: over 5,000 nodes
+    let start = Instant::now();
+    let o = run_within(&["diagram", p(&model), "-o", p(&dir.join("h.svg"))], 30);
+    assert_code(&o, 2, "diagram of 5,000 nodes to SVG");
+    assert!(start.elapsed() < Duration::from_secs(30));
+    assert!(
+        stderr(&o).contains("nodes; the SVG layout is limited to 2000"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("h.svg").exists());
+    // DOT has no limit
+    let o = run_within(&["diagram", p(&model), "--format", "dot"], 30);
+    assert_code(&o, 0, "diagram of 5,000 nodes to DOT");
+    assert!(stdout(&o).matches(" -> ").count() > 5000);
 }

@@ -54,7 +54,12 @@ fn a_cancelled_solve_stops_with_the_rows_it_computed() {
         panic!("expected an interruption, got {:?}", r.error)
     };
     assert!(t < 100.0 && r.t.len() >= 2, "t = {t}, {} rows", r.t.len());
-    assert!(r.error.as_ref().unwrap().to_string().starts_with("interrupted at t = "));
+    assert!(r
+        .error
+        .as_ref()
+        .unwrap()
+        .to_string()
+        .starts_with("interrupted at t = "));
     // the rows kept are the solution: q(t) = exp(-t / (R C))
     for (tk, q) in r.t.iter().zip(r.column("q").unwrap()) {
         assert!((q - (-tk).exp()).abs() < 1e-9, "q({tk}) = {q}");

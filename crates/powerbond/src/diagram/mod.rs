@@ -66,7 +66,23 @@ pub enum DiagramError {
     /// The layout engine failed on this graph (DOT output still works).
     #[error("the layout of {0} failed; `--format dot` writes the graph for Graphviz instead")]
     Layout(String),
+    /// The graph has more nodes than the SVG layout takes ([`MAX_SVG_NODES`]).
+    #[error("the drawing of {title} has {nodes} nodes; the SVG layout is limited to {limit} (its cost grows with the square of the size): draw one node per component (`--level components`) or write DOT (`--format dot`) for Graphviz, which lays out large graphs")]
+    TooLarge {
+        /// The model's drawing title.
+        title: String,
+        /// Its nodes.
+        nodes: usize,
+        /// [`MAX_SVG_NODES`].
+        limit: usize,
+    },
 }
+
+/// Most nodes of an SVG drawing: the layered layout's cost grows about with the square
+/// of the nodes (a 200-segment hose line, about 1,050 nodes, takes about 1 s; 2,000 nodes
+/// about 4 s), so a larger graph is refused at once rather than laid out for minutes.
+/// DOT output has no limit.
+pub const MAX_SVG_NODES: usize = 2000;
 
 /// The drawing of `model` (read from `spec`, whose components give the component level)
 /// with the causality of `report` (from the compiled system), as SVG or DOT text.
@@ -84,6 +100,11 @@ pub fn diagram(
     };
     match format {
         Format::Dot => Ok(g.to_dot(direction)),
+        Format::Svg if g.nodes.len() > MAX_SVG_NODES => Err(DiagramError::TooLarge {
+            title: g.title.clone(),
+            nodes: g.nodes.len(),
+            limit: MAX_SVG_NODES,
+        }),
         Format::Svg => g.to_svg(direction),
     }
 }
