@@ -298,7 +298,7 @@ fn an_interrupted_simulation_writes_its_rows_and_exits_130_or_143() {
         assert_code(&o, code, &format!("simulate interrupted by SIG{sig}"));
         let err = stderr(&o);
         assert!(
-            err.contains(&format!("interrupted at t = "))
+            err.contains("interrupted at t = ")
                 && err.contains(&format!("by SIG{sig}; the output up to t = ")),
             "{err}"
         );
@@ -574,8 +574,8 @@ fn a_second_process_into_the_same_output_is_refused() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    wait_for(&batch_out.join(".powerbond.lock"));
-    std::thread::sleep(Duration::from_millis(300));
+    wait_for(&batch_out);
+    std::thread::sleep(Duration::from_millis(1500)); // reading and compiling: 0.7 s
     let o = run_within(
         &[
             "run",

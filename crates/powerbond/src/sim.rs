@@ -189,7 +189,7 @@ impl OdeSystem for Watched<'_> {
         System::rhs(self.sys, t, x, dx);
         let n = self.calls.get().wrapping_add(1);
         self.calls.set(n);
-        if n.is_multiple_of(PROGRESS_EVERY) && t > self.reached.get() {
+        if n % PROGRESS_EVERY == 0 && t > self.reached.get() {
             self.reached.set(t);
             (self.hook)(Progress {
                 t0: self.t0,

@@ -73,7 +73,7 @@ impl ReadError {
 
 /// A limit in bytes as "16 MB" / "1024 MB" (binary megabytes, as the limits are set).
 fn fmt_limit(limit: u64) -> String {
-    if limit >= 1 << 20 && limit.is_multiple_of(1 << 20) {
+    if limit >= 1 << 20 && limit % (1 << 20) == 0 {
         format!("{} MB", limit >> 20)
     } else {
         format!("{limit} bytes")
