@@ -334,9 +334,10 @@ fn sharded_sweeps_merge_into_the_whole_sweep() {
     let whole = Sweep::new(spec(None)).unwrap();
     assert_eq!(whole.metrics, ["overshoot_percent(x)", "final(x)"]);
     assert_eq!(whole.units, ["kg/s"]);
-    // The overshoot's unit is the metric's; the final value's is its signal's, not known
-    // before a run, and never guessed from the name x.
-    assert_eq!(whole.metric_units, ["%", ""]);
+    // The overshoot's unit is the metric's; the final value's is its signal's, the
+    // output's unit inferred from the model (x = K.q of a translational C: m), never
+    // guessed from the name x.
+    assert_eq!(whole.metric_units, ["%", "m"]);
     let mut seen = Vec::new();
     let out = whole
         .run(&SweepRunOptions::default(), &mut |p| seen.push(p.done))
