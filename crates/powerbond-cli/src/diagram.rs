@@ -2,7 +2,6 @@
 //! [`powerbond::diagram`] (model → SVG or Graphviz DOT text).
 
 use crate::{compile_model, failure, Failure};
-use anyhow::Context;
 use powerbond::diagram as d;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -60,6 +59,9 @@ pub struct DiagramArgs {
 
 /// `powerbond diagram`.
 pub fn diagram(a: DiagramArgs) -> Result<(), Failure> {
+    if let Some(out) = &a.out {
+        crate::output::refuse_input(out, &[&a.file], "--out")?;
+    }
     let mut spec = powerbond::model::read_model_file(&a.file).map_err(failure)?;
     for s in &a.set {
         let (name, value) = crate::parse_set(s)?;
@@ -88,10 +90,14 @@ pub fn diagram(a: DiagramArgs) -> Result<(), Failure> {
             Format::Dot => d::Format::Dot,
         },
     )
-    // A failed layout is an internal problem (exit 1), as before.
-    .map_err(anyhow::Error::from)?;
+    // A failed layout is an internal problem (exit 1), as before; a graph too large for
+    // the SVG layout is bad input (exit 2).
+    .map_err(|e| match e {
+        d::DiagramError::TooLarge { .. } => crate::bad_input(e),
+        e => Failure::from(anyhow::Error::from(e)),
+    })?;
     match &a.out {
-        Some(p) => std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?,
+        Some(p) => crate::output::save(p, text.as_bytes())?,
         None => std::io::stdout().lock().write_all(text.as_bytes())?,
     }
     Ok(())

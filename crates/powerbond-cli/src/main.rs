@@ -2,17 +2,19 @@
 //!
 //! Exit codes: 0 success; 1 an I/O or internal problem; 2 bad input (model file,
 //! arguments, parameters); 3 the simulation or analysis failed (what was computed is still
-//! written); 4 an acceptance figure of an experiment failed.
+//! written); 4 an acceptance figure of an experiment failed; 130/143 interrupted by
+//! SIGINT/SIGTERM (what was computed is written); 141 standard output closed by its reader.
 
 mod analysis_cmd;
 mod cli_docs;
 mod diagram;
+mod output;
 mod progress;
 mod quick_plot;
 mod runner;
+mod signals;
 mod sweep;
 
-use anyhow::Context;
 use clap::{Parser, Subcommand};
 use powerbond::compile::{CompileOptions, System};
 use powerbond::experiment::SimOverrides;
@@ -188,6 +190,8 @@ enum Exit {
     Failed,
     /// An acceptance figure of an experiment failed.
     Acceptance,
+    /// Interrupted by SIGINT or SIGTERM (what was computed is written).
+    Interrupted,
 }
 
 /// The one map from failures to exit codes (docs/errors.md): 0 success (no failure),
@@ -198,6 +202,7 @@ fn exit_code(e: Exit) -> u8 {
         Exit::BadInput => 2,
         Exit::Failed => 3,
         Exit::Acceptance => 4,
+        Exit::Interrupted => signals::caught().map_or(130, |(_, code)| code),
     }
 }
 
@@ -271,13 +276,64 @@ fn solver_help() -> String {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    signals::install();
     match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => match signals::caught() {
+            // a command that ended normally although a signal came in
+            Some((name, code)) => {
+                eprintln!("error: interrupted by {name}");
+                ExitCode::from(code)
+            }
+            None => ExitCode::SUCCESS,
+        },
         Err(f) => {
-            eprintln!("error: {:#}", f.err);
-            ExitCode::from(exit_code(f.exit))
+            // A bare I/O error (no file named) is a write to standard output: every file
+            // read or written names its path (powerbond::io).
+            if let Some(e) = f.err.downcast_ref::<std::io::Error>() {
+                if e.kind() == std::io::ErrorKind::BrokenPipe {
+                    // the reader stopped (`| head`): end quietly, as after SIGPIPE
+                    return ExitCode::from(141);
+                }
+                eprintln!("error: writing to standard output: {e}");
+                return ExitCode::from(exit_code(Exit::Io));
+            }
+            eprintln!("error: {}", term(&format!("{:#}", f.err)));
+            let code = match signals::caught() {
+                Some((_, code)) => code,
+                None => exit_code(f.exit),
+            };
+            ExitCode::from(code)
         }
     }
+}
+
+/// Untrusted text for the terminal: control characters (ESC sequences) escaped, line
+/// breaks kept ([`powerbond::io::terminal_text`]).
+fn term(s: &str) -> std::borrow::Cow<'_, str> {
+    powerbond::io::terminal_text(s)
+}
+
+/// One name for the terminal, every control character escaped.
+fn tname(s: &str) -> std::borrow::Cow<'_, str> {
+    powerbond::io::terminal(s)
+}
+
+/// Names joined with ", ", each escaped for the terminal.
+fn tnames(v: &[String]) -> String {
+    v.iter().map(|n| tname(n)).collect::<Vec<_>>().join(", ")
+}
+
+/// An interruption by SIGINT or SIGTERM (exit 130 or 143).
+fn interrupted(e: impl Into<anyhow::Error>) -> Failure {
+    Failure {
+        exit: Exit::Interrupted,
+        err: e.into(),
+    }
+}
+
+/// The name of the signal that interrupted the run ("SIGINT", "SIGTERM").
+fn signal_name() -> &'static str {
+    signals::caught().map_or("a signal", |(n, _)| n)
 }
 
 fn load(file: &Path) -> Result<Model, Failure> {
@@ -301,7 +357,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             let model = load(&file)?;
             let sys = compile_model(&model, false)?;
             let mut o = std::io::stdout().lock();
-            writeln!(o, "model {}: OK", model.name)?;
+            writeln!(o, "model {}: OK", tname(&model.name))?;
             writeln!(
                 o,
                 "  {} elements, {} bonds, {} signal equations, {} parameters",
@@ -314,14 +370,14 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 o,
                 "  {} states: {}",
                 sys.n_states(),
-                sys.state_names().join(", ")
+                tnames(sys.state_names())
             )?;
-            writeln!(o, "  outputs: {}", sys.output_names().join(", "))?;
+            writeln!(o, "  outputs: {}", tnames(sys.output_names()))?;
             if !sys.report.derivative.is_empty() {
                 writeln!(
                     o,
                     "  derivative causality (eliminated): {}",
-                    sys.report.derivative.join(", ")
+                    tnames(&sys.report.derivative)
                 )?;
             }
             for l in sys.report.loops.iter().filter(|l| !l.derivative) {
@@ -333,8 +389,8 @@ fn run(cli: Cli) -> Result<(), Failure> {
                     } else {
                         "solved exactly"
                     },
-                    l.elements.join(", "),
-                    l.unknowns.join(", ")
+                    tnames(&l.elements),
+                    tnames(&l.unknowns)
                 )?;
             }
         }
@@ -342,16 +398,16 @@ fn run(cli: Cli) -> Result<(), Failure> {
             let model = load(&file)?;
             let sys = compile_model(&model, false)?;
             let mut o = std::io::stdout().lock();
-            write!(o, "{}", causality_text(&sys, steps))?;
+            write!(o, "{}", term(&causality_text(&sys, steps)))?;
         }
         Command::Equations { file, latex } => {
             let model = load(&file)?;
             let sys = compile_model(&model, false)?;
             let mut o = std::io::stdout().lock();
             if latex {
-                write!(o, "{}", sys.equations_latex())?;
+                write!(o, "{}", term(&sys.equations_latex()))?;
             } else {
-                write!(o, "{}", sys.equations_text())?;
+                write!(o, "{}", term(&sys.equations_text()))?;
             }
         }
         Command::Simulate(a) => simulate(a)?,
@@ -395,13 +451,22 @@ fn run_batch(
     for s in &a.set {
         set.push(parse_set(s)?);
     }
+    let a_out = a.out.clone();
     let opts = runner::RunOptions {
         out: a.out,
         set,
         plots: !a.no_plots,
         quiet: a.quiet,
     };
-    let outcome = runner::run_all(list, &opts).map_err(bad_input)?;
+    let outcome = runner::run_all(list, &opts)?;
+    if let Some(name) = &outcome.interrupted {
+        return Err(interrupted(anyhow::anyhow!(
+            "interrupted by {} during scenario {name}: its CSV up to the interruption and summary.csv of the {} scenarios finished before it were written to {}",
+            signal_name(),
+            outcome.finished,
+            a_out.display()
+        )));
+    }
     if !outcome.input_errors.is_empty() {
         let names: Vec<&str> = outcome
             .input_errors
@@ -601,6 +666,11 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         Some(p) => Some(quick_plot::image_format(p, "--plot")?),
         None => None,
     };
+    for (flag, out) in [("--out", &a.out), ("--plot", &a.plot)] {
+        if let Some(out) = out {
+            output::refuse_input(out, &[&a.file], flag)?;
+        }
+    }
     let model = load_with(&a.file, &a.set)?;
     let sys = compile_model(&model, a.energy)?;
     let method = match &a.solver {
@@ -634,23 +704,21 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
             n => n,
         },
     };
-    let opts = powerbond::experiment::solver_options(&model, &sys, &overrides).map_err(failure)?;
+    let mut opts =
+        powerbond::experiment::solver_options(&model, &sys, &overrides).map_err(failure)?;
+    opts.cancel = Some(signals::cancel_flag());
+    powerbond::sim::limits::check_result_size(&sys, &opts)
+        .map_err(|m| bad_input(anyhow::anyhow!("{}: {m}", a.file.display())))?;
     let result = progress::simulate(&sys, &opts, &model.name, a.quiet);
     // Write what was computed, even after a failure.
     match &a.out {
-        Some(p) => {
-            let mut f =
-                std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?;
-            result
-                .write_csv(&mut f)
-                .with_context(|| format!("writing {}", p.display()))?;
-        }
+        Some(p) => output::save_csv(&result, p)?,
         None => result.write_csv(&mut std::io::stdout().lock())?,
     }
     if !a.quiet {
         for (n, u) in result.names.iter().zip(&result.units) {
             if u.is_unknown() {
-                eprintln!("note: the unit of output '{n}' is not known (no unit in the CSV header; docs/plotting.md)");
+                eprintln!("note: the unit of output '{}' is not known (no unit in the CSV header; docs/plotting.md)", tname(n));
             }
         }
     }
@@ -669,10 +737,17 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         }
     }
     for w in &solution.warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", term(&w.to_string()));
     }
     if let Some(e) = solution.error {
         let kept = solution.t.last().copied().unwrap_or(opts.t0);
+        if let powerbond::solve::SolveError::Interrupted { .. } = e {
+            return Err(interrupted(anyhow::anyhow!(
+                "simulation of {} {e} by {}; the output up to t = {kept} s was written",
+                a.file.display(),
+                signal_name()
+            )));
+        }
         let state = match &e {
             powerbond::solve::SolveError::NonFinite { index, .. } => sys
                 .state_names()

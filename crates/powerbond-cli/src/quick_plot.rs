@@ -61,10 +61,9 @@ pub fn write(fig: &plot::Figure, path: &Path, format: Format) -> Result<(), Fail
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     match format {
-        Format::Png => plot::write_png(fig, path),
-        Format::Svg => plot::write_svg(fig, path),
+        Format::Png => crate::output::save_png(fig, path)?,
+        Format::Svg => crate::output::save_svg(fig, path)?,
     }
-    .with_context(|| format!("drawing {}", path.display()))?;
     Ok(())
 }
 
@@ -93,8 +92,10 @@ pub fn csv(a: PlotArgs) -> Result<(), Failure> {
         .clone()
         .unwrap_or_else(|| a.file.with_extension("png"));
     let format = image_format(&out, "--out")?;
+    crate::output::refuse_input(&out, &[&a.file], "--out")?;
     let place = a.file.display().to_string();
-    let bytes = std::fs::read(&a.file).map_err(|e| bad_input(anyhow!("reading {place}: {e}")))?;
+    let bytes = powerbond::io::read_bounded(&a.file, powerbond::io::MAX_TABLE_BYTES)
+        .map_err(|e| bad_input(anyhow!("reading {e}")))?;
     let text = std::str::from_utf8(&bytes)
         .map_err(|e| bad_input(anyhow!("{place}: not UTF-8 text ({e})")))?;
     let table = powerbond::sim::read_csv(text).map_err(|e| bad_input(anyhow!("{place}: {e}")))?;
@@ -130,6 +131,9 @@ pub fn csv(a: PlotArgs) -> Result<(), Failure> {
     });
     let fig = plot::time_panels(&title, table.time(), &signals);
     write(&fig, &out, format)?;
-    println!("plot: {}", out.display());
+    std::io::Write::write_all(
+        &mut std::io::stdout().lock(),
+        format!("plot: {}\n", crate::term(&out.display().to_string())).as_bytes(),
+    )?;
     Ok(())
 }

@@ -1,7 +1,9 @@
 //! `powerbond run` and `powerbond shaker`: run experiment files, write a CSV and plots per
 //! scenario and a summary of the acceptance figures.
 
+use crate::output::{save, save_csv, save_png, save_svg};
 use crate::plot;
+use crate::Failure;
 use anyhow::Context;
 use powerbond::experiment::{
     self, Check, EmbeddedSource, Experiment, ExperimentResult, ModelSource, Scenario,
@@ -62,6 +64,7 @@ pub static SHAKER_EXPERIMENTS: &[(&str, &str)] = &[
 ];
 
 /// Options of a run.
+#[derive(Clone)]
 pub struct RunOptions {
     /// Output folder.
     pub out: PathBuf,
@@ -83,39 +86,52 @@ pub struct Outcome {
     pub input_errors: Vec<(String, String)>,
     /// Guard rails that held (scenario, warning); not failures.
     pub warnings: Vec<(String, powerbond::monitor::Warning)>,
+    /// The scenario an interruption (SIGINT/SIGTERM) stopped; the batch stops there.
+    pub interrupted: Option<String>,
+    /// Scenarios run to their end (their figures are in the summary).
+    pub finished: usize,
 }
 
 /// Run a list of experiments.
 pub fn run_all(
     list: Vec<(Experiment, Box<dyn ModelSource>)>,
     opts: &RunOptions,
-) -> anyhow::Result<Outcome> {
+) -> Result<Outcome, Failure> {
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("creating the output folder {}", opts.out.display()))?;
+    // held until summary.csv is written: a second `run` into this folder is refused
+    let _lock = powerbond::io::FolderLock::acquire(&opts.out)?;
     let mut out = Outcome {
         checks: Vec::new(),
         failures: Vec::new(),
         input_errors: Vec::new(),
         warnings: Vec::new(),
+        interrupted: None,
+        finished: 0,
     };
     // An override applies to the scenarios whose model has that parameter; one that no
     // scenario has is a mistake.
     let mut names = Vec::new();
     for (ex, source) in &list {
-        names.push(experiment::model_param_names(ex, source.as_ref())?);
+        names.push(experiment::model_param_names(ex, source.as_ref()).map_err(crate::failure)?);
     }
     for (k, _) in &opts.set {
         if !names.iter().any(|n| n.contains(k)) {
-            anyhow::bail!(
+            return Err(crate::bad_input(anyhow::anyhow!(
                 "--set {k}: unknown parameter '{k}' (no scenario's model has it; e.g. {})",
                 names
                     .first()
                     .map(|n| n.iter().take(12).cloned().collect::<Vec<_>>().join(", "))
                     .unwrap_or_default()
-            );
+            )));
         }
     }
+    let cancel = crate::signals::cancel_flag();
     for ((ex, source), params) in list.into_iter().zip(names) {
+        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+            out.interrupted.get_or_insert(ex.name.clone());
+            break;
+        }
         let set: Vec<(String, String)> = opts
             .set
             .iter()
@@ -123,19 +139,41 @@ pub fn run_all(
             .cloned()
             .collect();
         if !opts.quiet {
-            eprintln!("running {} ({})", ex.name, ex.description);
+            eprintln!(
+                "running {} ({})",
+                crate::tname(&ex.name),
+                crate::tname(&ex.description)
+            );
         }
         let res = match crate::progress::run_experiment(&ex, source.as_ref(), &set, opts.quiet) {
             Ok(r) => r,
             Err(e) => {
                 out.input_errors.push((ex.name.clone(), e.to_string()));
-                eprintln!("error: {}: {e}", ex.name);
+                eprintln!(
+                    "error: {}: {}",
+                    crate::tname(&ex.name),
+                    crate::term(&e.to_string())
+                );
                 continue;
             }
         };
+        if res.interrupted() {
+            // the rows up to the interruption; its figures are not the scenario's
+            write_outputs(
+                &res,
+                &RunOptions {
+                    plots: false,
+                    set: Vec::new(),
+                    ..opts.clone()
+                },
+            )?;
+            out.interrupted = Some(ex.name.clone());
+            break;
+        }
         write_outputs(&res, opts)?;
+        out.finished += 1;
         if let Some(e) = &res.error {
-            eprintln!("error: {}: {e}", ex.name);
+            eprintln!("error: {}: {}", crate::tname(&ex.name), crate::term(e));
             out.failures.push((ex.name.clone(), e.clone()));
         }
         if !opts.quiet {
@@ -149,34 +187,48 @@ pub fn run_all(
         out.checks.extend(res.checks);
     }
     let summary = experiment::summary_csv(&out.checks);
-    std::fs::write(opts.out.join("summary.csv"), summary)
-        .with_context(|| format!("writing {}", opts.out.join("summary.csv").display()))?;
+    save(&opts.out.join("summary.csv"), summary.as_bytes())?;
     let warnings = opts.out.join("warnings.csv");
-    std::fs::write(&warnings, experiment::warnings_csv(&out.warnings))
-        .with_context(|| format!("writing {}", warnings.display()))?;
+    save(
+        &warnings,
+        experiment::warnings_csv(&out.warnings).as_bytes(),
+    )?;
     if !opts.quiet {
-        print!("{}", experiment::summary_table(&out.checks));
-        print!("{}", experiment::warnings_text(&out.warnings));
-        println!("written to {}", opts.out.display());
+        use std::io::Write as _;
+        let mut o = std::io::stdout().lock();
+        write!(
+            o,
+            "{}",
+            crate::term(&experiment::summary_table(&out.checks))
+        )?;
+        write!(
+            o,
+            "{}",
+            crate::term(&experiment::warnings_text(&out.warnings))
+        )?;
+        writeln!(
+            o,
+            "written to {}",
+            crate::term(&opts.out.display().to_string())
+        )?;
     }
     Ok(out)
 }
 
-fn write_outputs(res: &ExperimentResult, opts: &RunOptions) -> anyhow::Result<()> {
+/// Write a scenario's CSV and plots; a write failure is an I/O failure, a `[plot]` that
+/// does not fit the run's outputs bad input.
+fn write_outputs(res: &ExperimentResult, opts: &RunOptions) -> Result<(), Failure> {
     let name = &res.experiment.name;
     let csv = opts.out.join(format!("{name}.csv"));
     if let Some(sim) = &res.sim {
-        let mut f =
-            std::fs::File::create(&csv).with_context(|| format!("creating {}", csv.display()))?;
-        sim.write_csv(&mut f)
-            .with_context(|| format!("writing {}", csv.display()))?;
+        save_csv(sim, &csv)?;
         if opts.plots && !sim.t.is_empty() {
-            let fig = time_figure(res, sim)?;
+            let fig = time_figure(res, sim).map_err(crate::bad_input)?;
             draw(&fig, &opts.out, name)?;
         }
     }
     if let Some(fr) = &res.freq {
-        std::fs::write(&csv, fr.to_csv()).with_context(|| format!("writing {}", csv.display()))?;
+        save(&csv, fr.to_csv().as_bytes())?;
         if opts.plots {
             let markers: Vec<(f64, &str)> = res
                 .experiment
@@ -201,8 +253,8 @@ fn write_outputs(res: &ExperimentResult, opts: &RunOptions) -> anyhow::Result<()
 fn draw(fig: &plot::Figure, dir: &Path, name: &str) -> anyhow::Result<()> {
     let png = dir.join(format!("{name}.png"));
     let svg = dir.join(format!("{name}.svg"));
-    plot::write_png(fig, &png).with_context(|| format!("drawing {}", png.display()))?;
-    plot::write_svg(fig, &svg).with_context(|| format!("drawing {}", svg.display()))?;
+    save_png(fig, &png)?;
+    save_svg(fig, &svg)?;
     Ok(())
 }
 

@@ -111,9 +111,18 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
     if a.jobs == Some(0) {
         return Err(bad("--jobs must be at least 1".into()));
     }
+    if let Some(j) = a.jobs.filter(|j| *j > powerbond::sweep::max_jobs()) {
+        eprintln!(
+            "warning: --jobs {j} is more than {} per core on {} cores: running {} at a time (more only multiply the memory)",
+            powerbond::sweep::MAX_JOBS_PER_CORE,
+            powerbond::sweep::cores(),
+            powerbond::sweep::max_jobs()
+        );
+    }
     // The experiment's text is part of the sweep id.
-    let exp_bytes = std::fs::read(&a.experiment)
-        .with_context(|| format!("reading {}", a.experiment.display()))?;
+    let exp_bytes =
+        powerbond::io::read_bounded(&a.experiment, powerbond::model::MAX_FILE_BYTES as u64)
+            .map_err(|e| bad_input(anyhow!("reading {e}")))?;
     let exp_text = String::from_utf8_lossy(&exp_bytes);
     let sw = Sweep::new(SweepSpec {
         experiment_path: a.experiment.display().to_string(),
@@ -128,9 +137,21 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
     let indices = sw.indices();
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("creating the output folder {}", a.out.display()))?;
+    // held until the table is written: a second process writing this table is refused
+    let _lock = powerbond::io::FolderLock::acquire_named(&a.out, &sw.lock_name())?;
+    let removed = sw
+        .remove_stale_runs(&a.out.join("runs"), a.trajectories)
+        .map_err(sweep_failure)?;
+    if removed > 0 && !a.quiet {
+        eprintln!(
+            "note: removed {removed} trajectory files of an earlier sweep from {}",
+            a.out.join("runs").display()
+        );
+    }
     let opts = SweepRunOptions {
         jobs: a.jobs,
         runs_dir: a.trajectories.then(|| a.out.join("runs")),
+        cancel: Some(crate::signals::cancel_flag()),
     };
     let plots: Vec<(String, String)> = if a.no_plots {
         Vec::new()
@@ -141,7 +162,7 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
         eprintln!(
             "sweep {} of {}: {} runs{} on {} threads",
             sw.id,
-            ex.name,
+            crate::tname(&ex.name),
             indices.len(),
             match shard {
                 Some((i, n)) => format!(" (shard {i}/{n} of {})", sw.plan.total),
@@ -161,7 +182,7 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
     pb.finish_and_clear();
     let outcome = outcome.map_err(sweep_failure)?;
     let file = a.out.join(sw.table_name());
-    std::fs::write(&file, &outcome.table).with_context(|| format!("writing {}", file.display()))?;
+    crate::output::save(&file, outcome.table.as_bytes())?;
     let parsed = Table::parse(&outcome.table, &file).map_err(sweep_failure)?;
     let mut written = vec![file.display().to_string()];
     if shard.is_none() {
@@ -170,6 +191,15 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
         }
     }
     let (rows, failed, passed) = (outcome.rows, outcome.failed, outcome.passed);
+    if outcome.interrupted > 0 {
+        return Err(crate::interrupted(anyhow!(
+            "sweep interrupted by {}: {} of {rows} runs finished; the table {} has every run, the {} others with status 'interrupted'",
+            crate::signal_name(),
+            rows - outcome.interrupted,
+            file.display(),
+            outcome.interrupted
+        )));
+    }
     if !a.quiet {
         let mut o = String::new();
         if rows <= 40 {
@@ -184,7 +214,7 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
         for w in &written {
             let _ = writeln!(o, "written {w}");
         }
-        print!("{o}");
+        std::io::Write::write_all(&mut std::io::stdout().lock(), crate::term(&o).as_bytes())?;
     }
     if failed > 0 {
         return Err(crate::failed(anyhow!(
@@ -304,18 +334,19 @@ fn draw_plot(t: &Table, metric: &str, param: &str, dir: &Path) -> anyhow::Result
     let name = format!("sweep-{}-vs-{}", stem(metric), stem(param));
     let png = dir.join(format!("{name}.png"));
     let svg = dir.join(format!("{name}.svg"));
-    plot::write_png(&fig, &png).with_context(|| format!("drawing {}", png.display()))?;
-    plot::write_svg(&fig, &svg).with_context(|| format!("drawing {}", svg.display()))?;
+    crate::output::save_png(&fig, &png)?;
+    crate::output::save_svg(&fig, &svg)?;
     Ok(vec![png.display().to_string(), svg.display().to_string()])
 }
 
 /// `powerbond merge`.
 pub fn merge(a: MergeArgs) -> Result<(), Failure> {
+    let inputs: Vec<&Path> = a.tables.iter().map(PathBuf::as_path).collect();
+    crate::output::refuse_input(&a.out, &inputs, "--out")?;
     let mut tables = Vec::new();
     for f in &a.tables {
-        let text = std::fs::read_to_string(f)
-            .with_context(|| format!("reading {}", f.display()))
-            .map_err(bad_input)?;
+        let text = powerbond::io::read_text_bounded(f, powerbond::io::MAX_TABLE_BYTES)
+            .map_err(|e| bad_input(anyhow!("reading {e}")))?;
         let t = Table::parse(&text, f).map_err(sweep_failure)?;
         tables.push((t, f.display().to_string()));
     }
@@ -343,7 +374,7 @@ pub fn merge(a: MergeArgs) -> Result<(), Failure> {
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    std::fs::write(&a.out, &m.text).with_context(|| format!("writing {}", a.out.display()))?;
+    crate::output::save(&a.out, m.text.as_bytes())?;
     let merged = Table::parse(&m.text, &a.out).map_err(sweep_failure)?;
     let mut written = vec![a.out.display().to_string()];
     let dir = a
@@ -358,16 +389,17 @@ pub fn merge(a: MergeArgs) -> Result<(), Failure> {
         written.extend(draw_plot(&merged, &mc, &p, &dir)?);
     }
     if !a.quiet {
-        println!(
-            "merged {} tables: {} of {} runs of sweep {}",
+        let mut o = format!(
+            "merged {} tables: {} of {} runs of sweep {}\n",
             tables.len(),
             m.runs,
             m.total,
             m.id
         );
         for w in written {
-            println!("written {w}");
+            let _ = writeln!(o, "written {w}");
         }
+        std::io::Write::write_all(&mut std::io::stdout().lock(), crate::term(&o).as_bytes())?;
     }
     Ok(())
 }

@@ -66,7 +66,23 @@ pub enum DiagramError {
     /// The layout engine failed on this graph (DOT output still works).
     #[error("the layout of {0} failed; `--format dot` writes the graph for Graphviz instead")]
     Layout(String),
+    /// The graph has more nodes than the SVG layout takes ([`MAX_SVG_NODES`]).
+    #[error("the drawing of {title} has {nodes} nodes; the SVG layout is limited to {limit} (its cost grows with the square of the size): draw one node per component (`--level components`) or write DOT (`--format dot`) for Graphviz, which lays out large graphs")]
+    TooLarge {
+        /// The model's drawing title.
+        title: String,
+        /// Its nodes.
+        nodes: usize,
+        /// [`MAX_SVG_NODES`].
+        limit: usize,
+    },
 }
+
+/// Most nodes of an SVG drawing: the layered layout's cost grows about with the square
+/// of the nodes (a 200-segment hose line, about 1,050 nodes, takes about 1 s; 2,000 nodes
+/// about 4 s), so a larger graph is refused at once rather than laid out for minutes.
+/// DOT output has no limit.
+pub const MAX_SVG_NODES: usize = 2000;
 
 /// The drawing of `model` (read from `spec`, whose components give the component level)
 /// with the causality of `report` (from the compiled system), as SVG or DOT text.
@@ -84,6 +100,11 @@ pub fn diagram(
     };
     match format {
         Format::Dot => Ok(g.to_dot(direction)),
+        Format::Svg if g.nodes.len() > MAX_SVG_NODES => Err(DiagramError::TooLarge {
+            title: g.title.clone(),
+            nodes: g.nodes.len(),
+            limit: MAX_SVG_NODES,
+        }),
         Format::Svg => g.to_svg(direction),
     }
 }
@@ -264,7 +285,11 @@ impl Graph {
     /// Graphviz DOT.
     fn to_dot(&self, dir: Direction) -> String {
         let mut s = String::new();
-        let _ = writeln!(s, "// {}: bond graph drawn by powerbond", self.title);
+        let _ = writeln!(
+            s,
+            "// {}: bond graph drawn by powerbond",
+            crate::io::escape::comment(&self.title)
+        );
         let _ = writeln!(
             s,
             "// half-arrow: positive power direction; tee: causal stroke at the element \
@@ -347,14 +372,13 @@ impl Graph {
         }
         let mut rec = Recorder::default();
         // layout-rs checks its own invariants with assertions; report a failure of the
-        // layout as an error rather than a crash.
-        let hook = std::panic::take_hook();
-        std::panic::set_hook(Box::new(|_| {}));
+        // layout as an error rather than a crash. The process's panic hook is left alone
+        // (swapping it would be process-wide, racing other threads of a library user):
+        // such a panic's message goes to standard error as any panic's would.
         let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
             vg.do_it(false, false, false, &mut rec);
             rec
         }));
-        std::panic::set_hook(hook);
         let rec = run.map_err(|_| DiagramError::Layout(self.title.clone()))?;
         Ok(self.render(&rec))
     }
@@ -776,19 +800,10 @@ fn text_width(t: &str, font: f64) -> f64 {
     t.chars().count() as f64 * font * 0.58
 }
 
+/// SVG text and attribute values ([`crate::io::xml_text`]: entities, control characters
+/// escaped).
 fn xml(t: &str) -> String {
-    let mut s = String::with_capacity(t.len());
-    for c in t.chars() {
-        match c {
-            '&' => s.push_str("&amp;"),
-            '<' => s.push_str("&lt;"),
-            '>' => s.push_str("&gt;"),
-            '"' => s.push_str("&quot;"),
-            '\'' => s.push_str("&apos;"),
-            c => s.push(c),
-        }
-    }
-    s
+    crate::io::xml_text(t).into_owned()
 }
 
 /// A string usable as an XML id (letters, digits, `-`, `_`, `.`).
@@ -804,16 +819,7 @@ fn xml_id(t: &str) -> String {
         .collect()
 }
 
+/// A quoted DOT string ([`crate::io::dot_string`]).
 fn dot_quote(t: &str) -> String {
-    let mut s = String::from("\"");
-    for c in t.chars() {
-        match c {
-            '"' => s.push_str("\\\""),
-            '\\' => s.push_str("\\\\"),
-            '\n' => s.push_str("\\n"),
-            c => s.push(c),
-        }
-    }
-    s.push('"');
-    s
+    format!("\"{}\"", crate::io::dot_string(t))
 }

@@ -28,17 +28,7 @@ impl ModelSource for FileSource {
     fn model_text(&self, path: &str) -> Result<(String, String), ModelError> {
         let p = self.dir.join(path);
         let name = p.display().to_string();
-        let bytes = std::fs::read(&p).map_err(|e| {
-            ModelError::new(
-                ErrorKind::Io,
-                Loc {
-                    file: name.clone(),
-                    line: 0,
-                    col: 0,
-                },
-                format!("cannot read the model file: {e}"),
-            )
-        })?;
+        let bytes = crate::model::read_input_file(&p, "cannot read the model file")?;
         let text = crate::model::text_of(&name, &bytes)?.to_string();
         Ok((text, name))
     }
@@ -104,6 +94,38 @@ pub fn run_with_progress(
     extra_set: &[(String, String)],
     progress: Option<&dyn Fn(crate::sim::Progress)>,
 ) -> Result<ExperimentResult, ModelError> {
+    run_controlled(
+        ex,
+        source,
+        extra_set,
+        &RunControl {
+            progress,
+            cancel: None,
+        },
+    )
+}
+
+/// How a front-end watches and stops a run of [`run_controlled`].
+#[derive(Clone, Default)]
+pub struct RunControl<'a> {
+    /// Called with the simulated time of a time experiment (see
+    /// [`crate::sim::simulate_with_progress`]).
+    pub progress: Option<&'a dyn Fn(crate::sim::Progress)>,
+    /// Set from outside to stop the simulation after its current step
+    /// ([`crate::solve::SolverOptions::cancel`]); the result then has the rows computed so
+    /// far, `error` says "interrupted at t = ...", and [`ExperimentResult::interrupted`]
+    /// says so.
+    pub cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+}
+
+/// [`run`] with a progress hook and a cancel flag ([`RunControl`]).
+pub fn run_controlled(
+    ex: &Experiment,
+    source: &dyn ModelSource,
+    extra_set: &[(String, String)],
+    control: &RunControl<'_>,
+) -> Result<ExperimentResult, ModelError> {
+    let progress = control.progress;
     let start = std::time::Instant::now();
     let (text, name) = source.model_text(&ex.model)?;
     let mut spec = crate::model::read_model_str(&name, &text)?;
@@ -148,8 +170,13 @@ pub fn run_with_progress(
         dt_out: ex.dt_out,
         ..SimOverrides::default()
     };
-    let opts = solver_options(&model, &sys, &overrides)
+    let mut opts = solver_options(&model, &sys, &overrides)
         .map_err(|e| ModelError::new(ErrorKind::NonPhysical, file_loc(&ex.file), e.0))?;
+    opts.cancel = control.cancel.clone();
+    if matches!(ex.kind, Kind::Time) {
+        crate::sim::limits::check_result_size(&sys, &opts)
+            .map_err(|m| ModelError::new(ErrorKind::NonPhysical, file_loc(&ex.file), m))?;
+    }
     let mut result = ExperimentResult {
         experiment: ex.clone(),
         sim: None,
@@ -182,16 +209,14 @@ pub fn run_with_progress(
                     })?;
                     idx.push(k);
                 }
-                let full = sim.clone();
+                // every column is available to the metrics; then only the kept ones
+                // stay (no copy of the whole result)
+                result.checks = check_time(ex, &sim, result.error.is_none());
+                sim.units = idx.iter().map(|&k| sim.units[k].clone()).collect();
                 sim.names = ex.columns.clone();
-                sim.units = idx.iter().map(|&k| full.units[k].clone()).collect();
-                sim.rows = full
-                    .rows
-                    .iter()
-                    .map(|r| idx.iter().map(|&k| r[k]).collect())
-                    .collect();
-                // keep every column available to the metrics
-                result.checks = check_time(ex, &full, result.error.is_none());
+                for r in &mut sim.rows {
+                    *r = idx.iter().map(|&k| r[k]).collect();
+                }
             } else {
                 result.checks = check_time(ex, &sim, result.error.is_none());
             }
@@ -237,4 +262,15 @@ pub fn run_with_progress(
     }
     result.seconds = start.elapsed().as_secs_f64();
     Ok(result)
+}
+
+impl ExperimentResult {
+    /// Whether the run was stopped by its cancel flag ([`RunControl::cancel`]) rather
+    /// than finishing or failing: its rows are complete up to then, its acceptance
+    /// figures are not meaningful.
+    pub fn interrupted(&self) -> bool {
+        self.sim
+            .as_ref()
+            .is_some_and(|s| matches!(s.error, Some(crate::solve::SolveError::Interrupted { .. })))
+    }
 }

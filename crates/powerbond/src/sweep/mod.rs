@@ -227,6 +227,7 @@ struct Row {
     index: usize,
     line: String,
     failed: bool,
+    interrupted: bool,
     all_pass: bool,
 }
 
@@ -239,29 +240,86 @@ struct Ctx<'a> {
     n_metrics: usize,
     runs_dir: Option<PathBuf>,
     width: usize,
+    cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+}
+
+impl Ctx<'_> {
+    /// The varied values of run `r` as `--set` pairs (with the base overrides) and in SI.
+    fn values(&self, r: usize) -> (Vec<(String, String)>, Vec<f64>) {
+        let vals = self.plan.values(r);
+        let mut set: Vec<(String, String)> = self.base_set.to_vec();
+        let mut si = Vec::with_capacity(vals.len());
+        for (v, x) in self.plan.vary.iter().zip(&vals) {
+            let text = value_text(*x, &v.unit);
+            si.push(
+                crate::units::parse_quantity(&text)
+                    .map(|q| q.value)
+                    .unwrap_or(*x),
+            );
+            set.push((v.name.clone(), text));
+        }
+        (set, si)
+    }
+
+    /// The table row of run `r`.
+    fn line(
+        &self,
+        r: usize,
+        si: &[f64],
+        status: &str,
+        cells: &[(String, String)],
+        all_pass: bool,
+        message: &str,
+    ) -> String {
+        let mut line = format!("{r}");
+        for v in si {
+            let _ = write!(line, ",{v}");
+        }
+        let _ = write!(line, ",{status}");
+        for (v, p) in cells {
+            let _ = write!(line, ",{v},{p}");
+        }
+        let _ = write!(
+            line,
+            ",{},{}",
+            if all_pass { "PASS" } else { "FAIL" },
+            field(message)
+        );
+        line
+    }
+
+    /// The row of a run that an interruption kept from starting.
+    fn not_started(&self, r: usize) -> Row {
+        let (_, si) = self.values(r);
+        let cells = vec![(String::new(), String::new()); self.n_metrics];
+        Row {
+            index: r,
+            line: self.line(
+                r,
+                &si,
+                "interrupted",
+                &cells,
+                false,
+                "interrupted before the run started",
+            ),
+            failed: false,
+            interrupted: true,
+            all_pass: false,
+        }
+    }
 }
 
 /// Run `r` and format its table row; only I/O errors are errors.
 fn run_one(ctx: &Ctx<'_>, r: usize) -> Result<Row, SweepError> {
-    let vals = ctx.plan.values(r);
-    let mut set: Vec<(String, String)> = ctx.base_set.to_vec();
-    let mut si = Vec::with_capacity(vals.len());
-    for (v, x) in ctx.plan.vary.iter().zip(&vals) {
-        let text = value_text(*x, &v.unit);
-        si.push(
-            crate::units::parse_quantity(&text)
-                .map(|q| q.value)
-                .unwrap_or(*x),
-        );
-        set.push((v.name.clone(), text));
-    }
+    let (set, si) = ctx.values(r);
+    let control = experiment::RunControl {
+        progress: None,
+        cancel: ctx.cancel.clone(),
+    };
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        experiment::run(ctx.ex, ctx.source, &set)
+        experiment::run_controlled(ctx.ex, ctx.source, &set, &control)
     }));
-    let mut line = format!("{r}");
-    for v in &si {
-        let _ = write!(line, ",{v}");
-    }
+    let mut interrupted = false;
     let mut message = String::new();
     let mut cells = vec![(String::new(), String::new()); ctx.n_metrics];
     let mut all_pass = false;
@@ -275,6 +333,7 @@ fn run_one(ctx: &Ctx<'_>, r: usize) -> Result<Row, SweepError> {
             true
         }
         Ok(Ok(res)) => {
+            interrupted = res.interrupted();
             all_pass = res.error.is_none() && res.checks.iter().all(|c| c.pass);
             let mut notes = Vec::new();
             for (k, c) in res.checks.iter().enumerate().take(ctx.n_metrics) {
@@ -298,34 +357,47 @@ fn run_one(ctx: &Ctx<'_>, r: usize) -> Result<Row, SweepError> {
             if let Some(dir) = &ctx.runs_dir {
                 let path = dir.join(format!("run-{r:0w$}.csv", w = ctx.width));
                 if let Some(sim) = &res.sim {
-                    let mut f = std::fs::File::create(&path)
-                        .map_err(|e| SweepError::io("creating", &path, e))?;
-                    sim.write_csv(&mut f)
-                        .map_err(|e| SweepError::io("writing", &path, e))?;
+                    crate::io::write_atomic(&path, |w| sim.write_csv(w))
+                        .map_err(|e| SweepError::io("writing", &path, e.source))?;
                 } else if let Some(fr) = &res.freq {
-                    std::fs::write(&path, fr.to_csv())
-                        .map_err(|e| SweepError::io("writing", &path, e))?;
+                    crate::io::write::write_bytes(&path, fr.to_csv().as_bytes())
+                        .map_err(|e| SweepError::io("writing", &path, e.source))?;
                 }
             }
-            res.error.is_some()
+            res.error.is_some() && !interrupted
         }
     };
-    let _ = write!(line, ",{}", if failed { "failed" } else { "ok" });
-    for (v, p) in &cells {
-        let _ = write!(line, ",{v},{p}");
+    if interrupted {
+        // the metrics of a run cut short are not its figures
+        cells = vec![(String::new(), String::new()); ctx.n_metrics];
     }
-    let _ = write!(
-        line,
-        ",{},{}",
-        if all_pass { "PASS" } else { "FAIL" },
-        field(&message)
-    );
+    let status = match (interrupted, failed) {
+        (true, _) => "interrupted",
+        (false, true) => "failed",
+        (false, false) => "ok",
+    };
     Ok(Row {
         index: r,
-        line,
+        line: ctx.line(r, &si, status, &cells, all_pass, &message),
         failed,
+        interrupted,
         all_pass,
     })
+}
+
+/// Most parallel runs per core of a sweep ([`Sweep::threads`]).
+pub const MAX_JOBS_PER_CORE: usize = 4;
+
+/// The cores available to this process (1 when unknown).
+pub fn cores() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
+/// The most threads a sweep runs on: [`MAX_JOBS_PER_CORE`] times [`cores`].
+pub fn max_jobs() -> usize {
+    MAX_JOBS_PER_CORE * cores()
 }
 
 /// What defines a sweep: the experiment, where its model comes from, the varied
@@ -381,6 +453,10 @@ pub struct SweepRunOptions {
     pub jobs: Option<usize>,
     /// Write each run's trajectory (or frequency response) as `run-INDEX.csv` here.
     pub runs_dir: Option<PathBuf>,
+    /// Set from outside to interrupt the sweep: no new run starts, the running ones stop
+    /// after their current step, and the table has every run, those not finished with
+    /// status `interrupted` ([`SweepOutcome::interrupted`]).
+    pub cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// Progress of [`Sweep::run`], reported after each finished run.
@@ -405,6 +481,9 @@ pub struct SweepOutcome {
     pub failed: usize,
     /// Runs in which every acceptance bound held.
     pub passed: usize,
+    /// Runs stopped or never started because the sweep was interrupted
+    /// ([`SweepRunOptions::cancel`]); status `interrupted` in the table.
+    pub interrupted: usize,
 }
 
 /// A planned sweep.
@@ -492,8 +571,25 @@ impl Sweep {
                 )
             })
             .collect();
-        // A signal's unit is not known before a run (see `metric_unit`).
-        let metric_units: Vec<String> = metrics.iter().map(|m| metric_unit(m, None)).collect();
+        // A metric in its signal's unit (max(x), final(x)) takes the output's unit
+        // inferred from the model (`System::output_units`, the CSV header's unit).
+        let out_names: Vec<String> = model.outputs.iter().map(|o| o.name.clone()).collect();
+        let out_units = crate::compile::output_units::output_units(&model, &out_names, false);
+        let metric_units: Vec<String> = metrics
+            .iter()
+            .zip(&ex.acceptance)
+            .map(|(m, a)| {
+                let unit = a.signal.as_ref().and_then(|s| {
+                    out_names
+                        .iter()
+                        .position(|n| n == s)
+                        .and_then(|k| out_units.get(k))
+                        .filter(|u| !u.is_unknown())
+                        .map(|u| u.symbol().to_string())
+                });
+                metric_unit(m, unit.as_deref())
+            })
+            .collect();
 
         let mut key = spec.experiment_text.as_bytes().to_vec();
         key.extend_from_slice(src.text.as_bytes());
@@ -589,13 +685,61 @@ impl Sweep {
         }
     }
 
-    /// The threads `opts` asks for, for this many runs.
+    /// The lock file of this sweep's output folder: `.sweep.csv.lock`, or
+    /// `.sweep-shard-I-of-N.csv.lock` for a shard (the shards of one sweep may write into
+    /// one folder, two processes writing the same table may not; [`crate::io::lock`]).
+    pub fn lock_name(&self) -> String {
+        format!(".{}.lock", self.table_name())
+    }
+
+    /// The trajectory file name of run `r` (`run-007.csv`, zero-padded to the digits of
+    /// the last run index).
+    pub fn run_file_name(&self, r: usize) -> String {
+        let width = format!("{}", self.plan.total.saturating_sub(1)).len();
+        format!("run-{r:0width$}.csv")
+    }
+
+    /// Remove from `runs_dir` the trajectory files (`run-DIGITS.csv`) that are not files
+    /// of this sweep, so that an earlier, larger sweep's files do not look like part of
+    /// this one; with `keep_own` false (no trajectories asked for) every run file goes.
+    /// Returns how many were removed. Other files are left alone.
+    pub fn remove_stale_runs(&self, runs_dir: &Path, keep_own: bool) -> Result<usize, SweepError> {
+        let entries = match std::fs::read_dir(runs_dir) {
+            Ok(e) => e,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
+            Err(e) => return Err(SweepError::io("reading", runs_dir, e)),
+        };
+        let width = format!("{}", self.plan.total.saturating_sub(1)).len();
+        let mut removed = 0;
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let Some(digits) = name
+                .strip_prefix("run-")
+                .and_then(|n| n.strip_suffix(".csv"))
+            else {
+                continue;
+            };
+            if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+                continue;
+            }
+            let own = keep_own
+                && digits.len() == width
+                && digits.parse::<usize>().is_ok_and(|r| r < self.plan.total);
+            if !own {
+                let path = entry.path();
+                std::fs::remove_file(&path).map_err(|e| SweepError::io("removing", &path, e))?;
+                removed += 1;
+            }
+        }
+        Ok(removed)
+    }
+
+    /// The threads `opts` asks for, for this many runs, at most
+    /// [`MAX_JOBS_PER_CORE`] per core (each thread holds a model and a result in memory;
+    /// more threads than that only multiply the memory).
     pub fn threads(&self, opts: &SweepRunOptions) -> usize {
-        let jobs = opts.jobs.unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        });
+        let cores = cores();
+        let jobs = opts.jobs.unwrap_or(cores).min(max_jobs());
         jobs.min(self.indices().len()).max(1)
     }
 
@@ -622,6 +766,12 @@ impl Sweep {
             n_metrics: self.metrics.len(),
             runs_dir: opts.runs_dir.clone(),
             width: format!("{}", self.plan.total.saturating_sub(1)).len(),
+            cancel: opts.cancel.clone(),
+        };
+        let cancelled = || {
+            opts.cancel
+                .as_ref()
+                .is_some_and(|c| c.load(Ordering::Relaxed))
         };
         let threads = self.threads(opts);
         let next = AtomicUsize::new(0);
@@ -633,6 +783,9 @@ impl Sweep {
                 let tx = tx.clone();
                 let (ctx, next, indices) = (&ctx, &next, &indices);
                 scope.spawn(move || loop {
+                    if cancelled() {
+                        break;
+                    }
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(&r) = indices.get(k) else { break };
                     let res = run_one(ctx, r);
@@ -666,6 +819,18 @@ impl Sweep {
         if let Some(e) = first_err {
             return Err(e);
         }
+        if rows.len() < indices.len() {
+            // interrupted: the runs that did not start
+            let mut done = vec![false; self.plan.total];
+            for r in &rows {
+                done[r.index] = true;
+            }
+            for &r in &indices {
+                if !done[r] {
+                    rows.push(ctx.not_started(r));
+                }
+            }
+        }
         rows.sort_by_key(|r| r.index);
         let mut table = self.header.clone();
         table.push_str(&match self.shard {
@@ -681,6 +846,7 @@ impl Sweep {
             rows: rows.len(),
             failed: rows.iter().filter(|r| r.failed).count(),
             passed: rows.iter().filter(|r| r.all_pass).count(),
+            interrupted: rows.iter().filter(|r| r.interrupted).count(),
         })
     }
 }
