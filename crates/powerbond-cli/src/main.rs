@@ -59,6 +59,7 @@ enum Command {
         latex: bool,
     },
     /// Simulate a model and write its outputs as CSV.
+    #[command(allow_negative_numbers = true)]
     Simulate(SimArgs),
     /// Run an experiment file, or every experiment file in a folder: a CSV and plots per
     /// scenario and a summary of the acceptance figures (summary.csv).
@@ -87,13 +88,16 @@ enum Command {
     /// Linearise about an operating point (initial state, steady state or a simulated time):
     /// print A, B, C, D with row and column names, the operating point and the poles, or
     /// write them as CSV, MATLAB or Python.
+    #[command(allow_negative_numbers = true)]
     Linearize(analysis_cmd::LinearizeArgs),
     /// Frequency response of one output to one input about an operating point: write
     /// frequency_hz,magnitude_db,phase_deg as CSV and print the peak, the -3 dB bandwidth, the
     /// -90 deg frequency, gain and phase margins and the poles.
+    #[command(allow_negative_numbers = true)]
     Bode(analysis_cmd::BodeArgs),
     /// Step-response and tracking metrics of a column of a CSV written by simulate or run:
     /// rise time, 2 % and 5 % settling, overshoot, steady-state and tracking error.
+    #[command(allow_negative_numbers = true)]
     Metrics(analysis_cmd::MetricsArgs),
     /// Draw the bond graph (flat, or one node per component) as SVG or Graphviz DOT, with
     /// power half-arrows, causal strokes and the elements in derivative causality or in
@@ -106,9 +110,11 @@ enum Command {
     /// Run one experiment over a grid or a Monte Carlo sample of model parameters, in
     /// parallel: one row per run in sweep.csv (the varied values, the acceptance metrics
     /// with PASS/FAIL, the status) and plots of each metric against a parameter.
+    #[command(allow_negative_numbers = true)]
     Sweep(sweep::SweepArgs),
     /// Plot columns of a CSV written by simulate or run against time, one panel per unit
     /// (units from the header): a quick look without an experiment file.
+    #[command(allow_negative_numbers = true)]
     Plot(quick_plot::PlotArgs),
     /// Join the tables of a sharded sweep (`sweep --shard I/N`) into one, sorted by run,
     /// checking they come from the same sweep and that no run is missing.
@@ -175,6 +181,15 @@ struct SimArgs {
     /// file.
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
+    /// Convergence check: solve again with rtol and atol ten times tighter (with the same
+    /// method, or with METHOD: `--verify=esdirk34`) and warn about every output that moves
+    /// by more than --verify-threshold of its range (docs/solvers.md).
+    #[arg(long, value_name = "METHOD", num_args = 0..=1, require_equals = true, default_missing_value = "")]
+    verify: Option<String>,
+    /// Threshold of --verify: largest difference relative to the output's range (default
+    /// 1e-3).
+    #[arg(long, value_name = "FRACTION", requires = "verify")]
+    verify_threshold: Option<f64>,
 }
 
 /// How a command failed; [`exit_code`] turns it into the process's exit code.
@@ -601,6 +616,13 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         Some(p) => Some(quick_plot::image_format(p, "--plot")?),
         None => None,
     };
+    let verify = match &a.verify {
+        Some(m) => Some(
+            powerbond::verify::VerifyOptions::from_flag(m, a.verify_threshold)
+                .map_err(|e| bad_input(anyhow::anyhow!("--{e}")))?,
+        ),
+        None => None,
+    };
     let model = load_with(&a.file, &a.set)?;
     let sys = compile_model(&model, a.energy)?;
     let method = match &a.solver {
@@ -657,7 +679,14 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
     if let (Some(p), Some(f)) = (&a.plot, plot_format) {
         quick_plot::simulation(&result, &model.name, p, f)?;
     }
-    let solution = result;
+    let mut solution = result;
+    if let Some(v) = &verify {
+        if let Ok(report) = powerbond::verify::annotate(&sys, &opts, &mut solution, v) {
+            if !a.quiet {
+                eprint!("{report}");
+            }
+        }
+    }
     if a.stats {
         eprintln!("{}", solution.stats);
         match &solution.auto {

@@ -58,6 +58,14 @@ pub struct SweepArgs {
     /// Print nothing but errors (and no progress bar).
     #[arg(long)]
     pub quiet: bool,
+    /// Convergence check of every run (as `simulate --verify[=METHOD]`): a `verify` column
+    /// with the largest difference relative to an output's range, `verify_pass` FAIL above
+    /// --verify-threshold (default 1e-3), the outputs named in `message`.
+    #[arg(long, value_name = "METHOD", num_args = 0..=1, require_equals = true, default_missing_value = "")]
+    pub verify: Option<String>,
+    /// Threshold of --verify (default 1e-3).
+    #[arg(long, value_name = "FRACTION", requires = "verify")]
+    pub verify_threshold: Option<f64>,
 }
 
 /// The arguments of `powerbond merge`.
@@ -95,9 +103,15 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
         )));
     }
     let mut list = powerbond::experiment::from_path(&a.experiment).map_err(crate::failure)?;
-    let (ex, source) = list
+    let (mut ex, source) = list
         .pop()
         .ok_or_else(|| bad(format!("no experiment in {}", a.experiment.display())))?;
+    if let Some(m) = &a.verify {
+        ex.verify = Some(
+            powerbond::verify::VerifyOptions::from_flag(m, a.verify_threshold)
+                .map_err(|e| bad(format!("--{e}")))?,
+        );
+    }
     let mut set = Vec::new();
     for s in &a.set {
         set.push(crate::parse_set(s)?);

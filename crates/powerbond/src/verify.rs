@@ -85,7 +85,7 @@ pub enum VerifyError {
     #[error("verify: the checked run failed ({0}); nothing to compare")]
     Checked(SolveError),
     /// The reference run (tighter tolerance or other method) failed.
-    #[error("verify: the reference run ({method}, rtol {rtol:e}) failed: {error}")]
+    #[error("verify: the reference run ({method}, rtol {}) failed: {error}", short_e(*.rtol))]
     Reference {
         /// Method of the reference run.
         method: Method,
@@ -145,15 +145,15 @@ impl VerifyReport {
             .map(|o| Warning {
                 name: format!("verify.{}", o.name),
                 message: format!(
-                    "output '{}' changes by {:.3e} of its range ({:.6e} in SI units) at t = {} s when solved again with {} at rtol {:e}: the result of {} at rtol {:e} is not converged (the extreme is the relative difference, the limit the threshold)",
+                    "output '{}' changes by {:.3e} of its range ({:.6e} in SI units) at t = {} s when solved again with {} at rtol {}: the result of {} at rtol {} is not converged (the extreme is the relative difference, the limit the threshold)",
                     o.name,
                     o.relative,
                     o.absolute,
                     fmt_t(o.t),
                     self.reference_method,
-                    self.reference_rtol,
+                    short_e(self.reference_rtol),
                     self.method,
-                    self.rtol
+                    short_e(self.rtol)
                 ),
                 first_t: o.t,
                 last_t: o.t,
@@ -179,11 +179,11 @@ impl fmt::Display for VerifyReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "verify: {} rtol {:e} against {} rtol {:e}, {} instants, threshold {:e}",
+            "verify: {} rtol {} against {} rtol {}, {} instants, threshold {:e}",
             self.method,
-            self.rtol,
+            short_e(self.rtol),
             self.reference_method,
-            self.reference_rtol,
+            short_e(self.reference_rtol),
             self.instants,
             self.threshold
         )?;
@@ -202,6 +202,17 @@ impl fmt::Display for VerifyReport {
             )?;
         }
         Ok(())
+    }
+}
+
+/// A tolerance in a message: four significant digits (1e-11, not 1.0000000000000001e-11).
+fn short_e(x: f64) -> String {
+    let s = format!("{x:.3e}");
+    match s.split_once('e') {
+        Some((m, e)) if m.contains('.') => {
+            format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+        }
+        _ => s,
     }
 }
 
@@ -351,5 +362,120 @@ pub fn differences(
         threshold,
         instants: n,
         outputs,
+    }
+}
+
+/// Read the method of a `--verify[=METHOD]` flag or a `verify = "METHOD"` setting: an
+/// empty text or `same` means the checked run's own method (`None`), anything else must
+/// be a named method (`bdf`, `esdirk34`, `rk4:1e-4`, ...; not `auto`).
+pub fn parse_method(s: &str) -> Result<Option<Method>, VerifyError> {
+    let s = s.trim();
+    if s.is_empty() || s.eq_ignore_ascii_case("same") {
+        return Ok(None);
+    }
+    match s.parse::<Method>() {
+        Ok(Method::Auto) => Err(VerifyError::Options(
+            "the reference method must be a named method, not auto".into(),
+        )),
+        Ok(m) => Ok(Some(m)),
+        Err(e) => Err(VerifyError::Options(format!(
+            "reference method '{s}': {e}"
+        ))),
+    }
+}
+
+/// Check the finished run `run` (solved with `opts`) with [`compare`] and add what the
+/// check found to the run's warnings: one `verify.OUTPUT` warning per output above the
+/// threshold ([`VerifyReport::warnings`]), or a `verify` warning saying why the check
+/// could not be made when the reference run failed. A run that itself stopped early is
+/// left as it is (its error is the failure to report) and gives
+/// [`VerifyError::Checked`].
+pub fn annotate(
+    sys: &System,
+    opts: &SolverOptions,
+    run: &mut SimResult,
+    v: &VerifyOptions,
+) -> Result<VerifyReport, VerifyError> {
+    let out = compare(sys, opts, run, v);
+    match &out {
+        Ok(report) => run.warnings.extend(report.warnings()),
+        Err(e @ VerifyError::Reference { .. }) => {
+            let t = run.t.last().copied().unwrap_or(opts.t0);
+            run.warnings.push(Warning {
+                name: "verify".into(),
+                message: format!(
+                    "the convergence check could not be made, so the result is not verified: {e}"
+                ),
+                first_t: t,
+                last_t: t,
+                count: 0,
+                of: run.t.len(),
+                extreme: f64::NAN,
+                limit: v.threshold,
+                symbol: ">",
+            })
+        }
+        Err(_) => {}
+    }
+    out
+}
+
+impl VerifyOptions {
+    /// The options of a `--verify[=METHOD]` flag (`method` as [`parse_method`] reads it)
+    /// with an optional threshold (default 1e-3), validated.
+    pub fn from_flag(method: &str, threshold: Option<f64>) -> Result<VerifyOptions, VerifyError> {
+        let v = VerifyOptions {
+            method: parse_method(method)?,
+            threshold: threshold.unwrap_or(VerifyOptions::default().threshold),
+            ..VerifyOptions::default()
+        };
+        validate(&v)?;
+        Ok(v)
+    }
+}
+
+/// The sweep table's `verify` cells of one run (the last metric cell: the largest
+/// relative difference and PASS/FAIL against the threshold) and its notes for the
+/// `message` column (the outputs above the threshold, or why the check could not be
+/// made). Nothing when the experiment does not ask for the check.
+pub(crate) fn sweep_cell(
+    res: &crate::experiment::ExperimentResult,
+    cells: &mut [(String, String)],
+    notes: &mut Vec<String>,
+) {
+    let Some(v) = &res.experiment.verify else {
+        return;
+    };
+    let Some(cell) = cells.last_mut() else {
+        return;
+    };
+    match &res.verify {
+        Some(report) => {
+            let worst = report.worst();
+            *cell = (
+                format!("{worst}"),
+                if worst <= v.threshold { "PASS" } else { "FAIL" }.to_string(),
+            );
+            for w in report.warnings() {
+                notes.push(format!(
+                    "{}: {:.3e} of the range at t = {} s",
+                    w.name,
+                    w.extreme,
+                    fmt_t(w.first_t)
+                ));
+            }
+        }
+        None => {
+            *cell = (String::new(), "FAIL".into());
+            if res.error.is_none() {
+                let why = res
+                    .sim
+                    .as_ref()
+                    .and_then(|s| s.warnings.iter().find(|w| w.name == "verify"))
+                    .map(|w| w.message.clone())
+                    .unwrap_or_else(|| "the convergence check could not be made".into());
+                notes.push(format!("verify: {why}"));
+            }
+        }
     }
 }

@@ -238,6 +238,9 @@ pub struct Experiment {
     /// E_diss, E_residual) and check the energy balance (an `energy_balance` warning when
     /// the residual exceeds the tolerance; see `docs/errors.md`).
     pub energy: bool,
+    /// `[simulation] verify = true` (or `"METHOD"`) with an optional `verify_threshold`:
+    /// check the run's convergence with [`crate::verify::annotate`] (time experiments).
+    pub verify: Option<crate::verify::VerifyOptions>,
     /// Columns to keep (empty: all).
     pub columns: Vec<String>,
     /// Analysis.
@@ -278,6 +281,8 @@ pub struct ExperimentResult {
     pub freq: Option<FrequencyResponse>,
     /// Checked bounds.
     pub checks: Vec<Check>,
+    /// The convergence check, when the experiment asks for it and it could be made.
+    pub verify: Option<crate::verify::VerifyReport>,
     /// A failure that stopped the run (the partial result is kept).
     pub error: Option<String>,
     /// Wall time of the run (s).
@@ -423,6 +428,7 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
         atol: None,
         solver: None,
         energy: false,
+        verify: None,
         columns: Vec::new(),
         kind: Kind::Time,
         plot: PlotSpec::default(),
@@ -430,6 +436,8 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
         file: file.to_string(),
     };
     let mut kind = "time".to_string();
+    let mut verify: Option<(String, usize)> = None;
+    let mut verify_threshold: Option<(f64, usize)> = None;
     let mut freq: Option<(String, String, f64, f64, usize)> = None;
     let mut freq_extra = FreqExtra::default();
     let mut saw = false;
@@ -501,13 +509,32 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
                                 ))
                             }
                         },
+                        "verify" => {
+                            let at = vv.span().start;
+                            verify = match vv.get_ref() {
+                                DeValue::Boolean(true) => Some((String::new(), at)),
+                                DeValue::Boolean(false) => None,
+                                DeValue::String(s) => Some((s.to_string(), at)),
+                                _ => {
+                                    return Err(err(
+                                        &map,
+                                        at,
+                                        ErrorKind::Type,
+                                        format!("{w} must be true, false or a method name"),
+                                    ))
+                                }
+                            }
+                        }
+                        "verify_threshold" => {
+                            verify_threshold = Some((positive(&map, vv, &w)?, vv.span().start))
+                        }
                         other => {
                             return Err(unknown(
                                 &map,
                                 kk.span().start,
                                 other,
                                 "[simulation]",
-                                "t_end, dt_out, rtol, atol, solver, energy",
+                                "t_end, dt_out, rtol, atol, solver, energy, verify, verify_threshold",
                             ))
                         }
                     }
@@ -759,6 +786,37 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
                 format!("unknown experiment kind '{other}' (time, frequency)"),
             ))
         }
+    };
+    ex.verify = match (verify, verify_threshold) {
+        (Some((m, at)), th) => {
+            if !matches!(kind.as_str(), "time") {
+                return Err(err(
+                    &map,
+                    at,
+                    ErrorKind::Type,
+                    "[simulation] verify: the convergence check is made on time experiments only",
+                ));
+            }
+            Some(
+                crate::verify::VerifyOptions::from_flag(&m, th.map(|t| t.0)).map_err(|e| {
+                    err(
+                        &map,
+                        at,
+                        ErrorKind::NonPhysical,
+                        format!("[simulation] {e}"),
+                    )
+                })?,
+            )
+        }
+        (None, Some((_, at))) => {
+            return Err(err(
+                &map,
+                at,
+                ErrorKind::Missing,
+                "[simulation] verify_threshold needs verify = true (or a method name)",
+            ))
+        }
+        (None, None) => None,
     };
     if let Some(off) = plot_at {
         check_plot(&map, off, &ex)?;

@@ -155,6 +155,7 @@ pub fn run_with_progress(
         sim: None,
         freq: None,
         checks: Vec::new(),
+        verify: None,
         error: None,
         seconds: 0.0,
     };
@@ -166,6 +167,9 @@ pub fn run_with_progress(
             };
             if let Some(e) = &sim.error {
                 result.error = Some(e.to_string());
+            }
+            if let Some(v) = &ex.verify {
+                result.verify = crate::verify::annotate(&sys, &opts, &mut sim, v).ok();
             }
             if !ex.columns.is_empty() {
                 let mut idx = Vec::new();

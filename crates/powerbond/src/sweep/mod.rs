@@ -168,6 +168,16 @@ pub fn metric_columns(ex: &Experiment) -> Vec<String> {
         }
         out.push(name);
     }
+    if ex.verify.is_some() {
+        // the convergence check's column (see [`crate::verify`])
+        let mut name = "verify".to_string();
+        let mut k = 2;
+        while out.contains(&name) {
+            name = format!("verify_{k}");
+            k += 1;
+        }
+        out.push(name);
+    }
     out
 }
 /// The SI unit of a parameter, from its dimension ("kg" for a mass; "-" when unknown).
@@ -289,6 +299,7 @@ fn run_one(ctx: &Ctx<'_>, r: usize) -> Result<Row, SweepError> {
             if let Some(e) = &res.error {
                 message = e.clone();
             }
+            crate::verify::sweep_cell(&res, &mut cells, &mut notes);
             if !notes.is_empty() {
                 if !message.is_empty() {
                     message.push_str("; ");
@@ -508,6 +519,9 @@ impl Sweep {
         }
         for (k, v) in &base_set {
             let _ = write!(tail, "|set {k}={v}");
+        }
+        if let Some(v) = &ex.verify {
+            let _ = write!(tail, "|verify {:?} {}", v.method, v.threshold);
         }
         key.extend_from_slice(tail.as_bytes());
         let id = format!("{:016x}", fnv1a(&key));
