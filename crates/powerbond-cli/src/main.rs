@@ -332,6 +332,9 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 sys.state_names().join(", ")
             )?;
             writeln!(o, "  outputs: {}", sys.output_names().join(", "))?;
+            for m in sys.initial_mismatches() {
+                writeln!(o, "  warning: initial value: {m}")?;
+            }
             if !sys.report.derivative.is_empty() {
                 writeln!(
                     o,
