@@ -142,10 +142,10 @@ struct SimArgs {
     /// Model file (TOML).
     file: PathBuf,
     /// End time (s); default from the model's [simulation].
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     t_end: Option<f64>,
     /// Output interval (s).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     dt_out: Option<f64>,
     /// CSV file to write (default: standard output).
     #[arg(long, short)]
@@ -156,7 +156,7 @@ struct SimArgs {
     #[arg(long, help = solver_help())]
     solver: Option<String>,
     /// Relative tolerance.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     rtol: Option<f64>,
     /// Absolute tolerance: a value (SI units of each state) or "nominal" (rtol times each
     /// state's nominal magnitude; see [simulation.nominal] in docs/model-format.md).
@@ -166,7 +166,7 @@ struct SimArgs {
     #[arg(long)]
     energy: bool,
     /// Stop with an error when the run takes longer than this wall-clock time (s).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     wall_clock_limit: Option<f64>,
     /// Stop with an error after this many accepted solver steps (default 1000000).
     #[arg(long)]
@@ -188,7 +188,12 @@ struct SimArgs {
     verify: Option<String>,
     /// Threshold of --verify: largest difference relative to the output's range (default
     /// 1e-3).
-    #[arg(long, value_name = "FRACTION", requires = "verify")]
+    #[arg(
+        long,
+        value_name = "FRACTION",
+        requires = "verify",
+        allow_hyphen_values = true
+    )]
     verify_threshold: Option<f64>,
 }
 
@@ -615,6 +620,7 @@ fn load_with(file: &Path, sets: &[String]) -> Result<Model, Failure> {
 }
 
 fn simulate(a: SimArgs) -> Result<(), Failure> {
+    let started = std::time::Instant::now();
     let plot_format = match &a.plot {
         Some(p) => Some(quick_plot::image_format(p, "--plot")?),
         None => None,
@@ -641,15 +647,11 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         atol: a.atol.clone(),
         t_end: a.t_end,
         dt_out: a.dt_out,
-        wall_clock_limit: match a.wall_clock_limit {
-            Some(w) if w.is_finite() && w > 0.0 => Some(std::time::Duration::from_secs_f64(w)),
-            Some(w) => {
-                return Err(bad_input(anyhow::anyhow!(
-                    "--wall-clock-limit {w}: must be a positive number of seconds"
-                )))
-            }
-            None => None,
-        },
+        wall_clock_limit: a
+            .wall_clock_limit
+            .map(powerbond::experiment::wall_clock_limit)
+            .transpose()
+            .map_err(|e| bad_input(anyhow::anyhow!("--wall-clock-limit: {e}")))?,
         max_steps: match a.max_steps {
             Some(0) => {
                 return Err(bad_input(anyhow::anyhow!(
@@ -659,7 +661,12 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
             n => n,
         },
     };
-    let opts = powerbond::experiment::solver_options(&model, &sys, &overrides).map_err(failure)?;
+    let mut opts =
+        powerbond::experiment::solver_options(&model, &sys, &overrides).map_err(failure)?;
+    // the wall-clock limit counts reading and compiling the model too
+    opts.wall_clock_limit =
+        powerbond::experiment::remaining_wall_clock(opts.wall_clock_limit, started.elapsed())
+            .map_err(failed)?;
     let result = progress::simulate(&sys, &opts, &model.name, a.quiet);
     // Write what was computed, even after a failure.
     match &a.out {

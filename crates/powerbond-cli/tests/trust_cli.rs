@@ -48,8 +48,216 @@ v = "C1.e"
     // consistent values: no line
     let g = write(
         "two_caps_ok.toml",
-        &std::fs::read_to_string(&f).unwrap().replace("q0 = \"3 C\"", "q0 = \"1 C\""),
+        &std::fs::read_to_string(&f)
+            .unwrap()
+            .replace("q0 = \"3 C\"", "q0 = \"1 C\""),
     );
     let out = stdout_of(&["check", p(&g)]);
     assert!(!out.contains("initial value"), "{out}");
+}
+
+fn rc_model() -> String {
+    p(&root().join("examples/verification/rc_discharge.toml")).to_string()
+}
+
+/// Durations and sizes from the command line: exit 2 with a message naming the setting,
+/// never a panic (exit 101), never "simulation failed" (exit 3).
+#[test]
+fn bad_durations_and_sizes_are_bad_input() {
+    let out = temp_path("durations.csv");
+    let m = rc_model();
+    for (args, needle) in [
+        (vec!["--wall-clock-limit", "1e20"], "wall-clock limit"),
+        (vec!["--wall-clock-limit", "1e-300"], "wall-clock limit"),
+        (vec!["--wall-clock-limit", "-1"], "wall-clock limit"),
+        (vec!["--wall-clock-limit", "inf"], "wall-clock limit"),
+        (vec!["--t-end", "1e300"], "output points"),
+        (vec!["--t-end", "1e-300"], "too short"),
+        (vec!["--dt-out", "1e-300"], "output points"),
+        (
+            vec!["--dt-out", "-0.1"],
+            "output interval -0.1 s must be positive",
+        ),
+        (
+            vec!["--dt-out=-0.1"],
+            "output interval -0.1 s must be positive",
+        ),
+        (vec!["--t-end", "-5"], "end time -5 s"),
+        (vec!["--rtol", "2"], "rtol 2"),
+        (vec!["--rtol", "-1e-6"], "rtol"),
+        (vec!["--solver", "rk4:1e-300"], "fixed step 1e-300 s"),
+        (vec!["--max-steps", "0"], "max-steps"),
+    ] {
+        let mut a = vec!["simulate", m.as_str(), "-o", p(&out)];
+        a.extend(args.iter());
+        let o = run(&a);
+        assert_code(&o, 2, &format!("{args:?}"));
+        let e = stderr(&o);
+        assert!(e.contains(needle), "{args:?}: {e}");
+        // no time printed with hundreds of digits
+        assert!(!e.contains("00000000000000000000"), "{args:?}: {e}");
+    }
+    // A huge but valid limit is fine.
+    let o = run(&["simulate", &m, "-o", p(&out), "--wall-clock-limit", "1e6"]);
+    assert_code(&o, 0, "--wall-clock-limit 1e6");
+}
+
+/// The wall-clock limit counts the compilation: a limit shorter than reading and
+/// compiling the model stops before the solver starts, saying so (exit 3, like the
+/// solver's own limit).
+#[test]
+fn the_wall_clock_limit_counts_compilation() {
+    let out = temp_path("wall.csv");
+    let full = root().join("examples/shaker/models/full_circuit.toml");
+    let o = run(&[
+        "simulate",
+        p(&full),
+        "-o",
+        p(&out),
+        "--wall-clock-limit",
+        "1e-6",
+        "--quiet",
+    ]);
+    assert_code(&o, 3, "--wall-clock-limit 1e-6");
+    let e = stderr(&o);
+    assert!(e.contains("used up before the simulation started"), "{e}");
+}
+
+/// `p0 = "p1"`, `p1 = "p2"`, ..., `pN = "1 Ohm"`: the resistance of an RC circuit.
+fn param_chain(n: usize) -> String {
+    let mut s = String::from("[model]\nname = \"chain\"\n[parameters]\n");
+    for i in 0..n {
+        s.push_str(&format!("p{i} = \"p{}\"\n", i + 1));
+    }
+    s.push_str(&format!("p{n} = \"1 Ohm\"\n"));
+    s.push_str(RC_TAIL);
+    s
+}
+
+const RC_TAIL: &str = r#"[elements]
+C1 = { type = "C", C = "1 F", q0 = "1 C", domain = "electrical" }
+R1 = { type = "R", R = "p0" }
+[bonds]
+b1 = "C1 -> R1"
+[outputs]
+v = "C1.e"
+[simulation]
+t_end = 1.0
+dt_out = 0.1
+"#;
+
+/// `s0` a sine, `s(i+1) = s(i) * 0.5 + 0.1` (expression blocks), the last one an output.
+fn signal_chain(n: usize) -> String {
+    let mut s = String::from(
+        "[model]\nname = \"signals\"\n[parameters]\np0 = \"1 Ohm\"\n[signals]\ns0 = { type = \"sine\", amplitude = 1, frequency = 1 }\n",
+    );
+    for i in 0..n {
+        s.push_str(&format!(
+            "s{} = {{ type = \"expression\", expr = \"s{i} * 0.5 + 0.1\" }}\n",
+            i + 1
+        ));
+    }
+    s.push_str(&RC_TAIL.replace("v = \"C1.e\"", &format!("v = \"C1.e\"\ny = \"s{n}\"")));
+    s
+}
+
+fn experiment_for(model: &std::path::Path, vary: &str) -> (PathBuf, String) {
+    let f = temp_path("deep-experiment.toml");
+    std::fs::write(
+        &f,
+        format!(
+            "[experiment]\nname = \"deep\"\nmodel = \"{}\"\n[[acceptance]]\nmetric = \"completed\"\nmin = 1\n",
+            p(model)
+        ),
+    )
+    .unwrap();
+    (f, vary.to_string())
+}
+
+/// Deep inputs (issue #20 item 5): 30,000 parameters each defined by the next, 30,000
+/// signal blocks each computed from the next, nested parentheses, right-nested sums: an
+/// error naming the place (exit 2) in `check`, `simulate` and a sweep (whose workers
+/// have small stacks), never a stack overflow (exit 134); chains within the stated
+/// limits still run.
+#[test]
+fn deep_inputs_are_errors_not_stack_overflows() {
+    let deep_params = write("deep-params.toml", &param_chain(30_000));
+    let deep_signals = write("deep-signals.toml", &signal_chain(30_000));
+    let parens = write(
+        "deep-parens.toml",
+        &param_chain(0).replace(
+            "p0 = \"1 Ohm\"",
+            &format!("p0 = \"{}1{} Ohm\"", "(".repeat(50_000), ")".repeat(50_000)),
+        ),
+    );
+    let right = write(
+        "deep-right.toml",
+        &param_chain(1).replace(
+            "p0 = \"p1\"",
+            &format!("p0 = \"{}p1{}\"", "p1+(".repeat(50_000), ")".repeat(50_000)),
+        ),
+    );
+    for (f, needle) in [
+        (&deep_params, "parameter 'p"),
+        (&deep_signals, "signal 's"),
+        (&parens, "nested too deeply"),
+        (&right, "nested too deeply"),
+    ] {
+        for cmd in ["check", "simulate"] {
+            let o =
+                run(&[cmd, p(f), "-o", p(&temp_path("deep.csv"))]
+                    [..if cmd == "check" { 2 } else { 4 }]);
+            assert_code(&o, 2, &format!("{cmd} {}", f.display()));
+            let e = stderr(&o);
+            assert!(e.contains(needle), "{cmd}: {e}");
+            // file:line:col
+            assert!(
+                e.contains(&format!("{}:", f.file_name().unwrap().to_string_lossy())),
+                "{cmd}: {e}"
+            );
+        }
+    }
+    // a sweep over the deep models: a clear error, not an abort
+    for (f, vary) in [(&deep_params, "p30000=1,2"), (&deep_signals, "p0=1,2")] {
+        let (ex, vary) = experiment_for(f, vary);
+        let out = temp_dir("deep-sweep");
+        let o = run(&[
+            "sweep",
+            p(&ex),
+            "--vary",
+            &vary,
+            "-o",
+            p(&out),
+            "--no-plots",
+            "--quiet",
+        ]);
+        assert_code(&o, 2, &format!("sweep {}", f.display()));
+    }
+    // within the limits (499 levels): check, simulate and a sweep run; R = 1 Ohm, so
+    // v = exp(-t) at t = 1 s
+    let ok_params = write("ok-params.toml", &param_chain(498));
+    let ok_signals = write("ok-signals.toml", &signal_chain(499));
+    for f in [&ok_params, &ok_signals] {
+        let out = temp_path("ok.csv");
+        assert_code(&run(&["check", p(f)]), 0, "check within the limit");
+        let o = run(&["simulate", p(f), "-o", p(&out), "--quiet"]);
+        assert_code(&o, 0, "simulate within the limit");
+        let (names, _, rows) = result_csv(&out);
+        let v = names.iter().position(|n| n == "v").unwrap();
+        let last = rows.last().unwrap();
+        assert!((last[v] - (-1.0f64).exp()).abs() < 1e-4, "{last:?}");
+    }
+    let (ex, vary) = experiment_for(&ok_params, "p498=1,2");
+    let out = temp_dir("ok-sweep");
+    let o = run(&[
+        "sweep",
+        p(&ex),
+        "--vary",
+        &vary,
+        "-o",
+        p(&out),
+        "--no-plots",
+        "--quiet",
+    ]);
+    assert_code(&o, 0, "sweep within the limit");
 }

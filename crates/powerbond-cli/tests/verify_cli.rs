@@ -184,7 +184,10 @@ fn experiments_with_verify_warn_in_the_summary_and_warnings_csv() {
         let o = run(&["run", p(&f), "-o", p(&dir.join("bad-out")), "--no-plots"]);
         assert_code(&o, 2, extra);
         let e = stderr(&o);
-        assert!(e.contains("bad.toml:") && e.contains(needle), "{extra}: {e}");
+        assert!(
+            e.contains("bad.toml:") && e.contains(needle),
+            "{extra}: {e}"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

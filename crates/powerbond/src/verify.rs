@@ -378,9 +378,7 @@ pub fn parse_method(s: &str) -> Result<Option<Method>, VerifyError> {
             "the reference method must be a named method, not auto".into(),
         )),
         Ok(m) => Ok(Some(m)),
-        Err(e) => Err(VerifyError::Options(format!(
-            "reference method '{s}': {e}"
-        ))),
+        Err(e) => Err(VerifyError::Options(format!("reference method '{s}': {e}"))),
     }
 }
 

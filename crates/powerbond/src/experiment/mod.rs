@@ -55,7 +55,10 @@ mod options;
 mod report;
 mod run;
 pub use files::{from_path, Scenario};
-pub use options::{check_options, solver_options, OptionsError, SimOverrides, MAX_OUTPUT_POINTS};
+pub use options::{
+    check_options, remaining_wall_clock, solver_options, wall_clock_limit, OptionsError,
+    SimOverrides, MAX_OUTPUT_POINTS, MAX_WALL_CLOCK_LIMIT, MIN_RELATIVE_INTERVAL, MIN_SPAN,
+};
 pub use report::{summary_csv, summary_table, warnings_csv, warnings_text};
 pub use run::{model_param_names, run, run_with_progress, EmbeddedSource, FileSource, ModelSource};
 

@@ -663,3 +663,80 @@ fn table(ctx: &mut Ctx, blk: &mut BlockIn<'_>) -> Result<E, ModelError> {
     let t = ctx.model.pool.add_table(LookupTable { x, y });
     Ok(ctx.model.pool.table_lookup(t, arg))
 }
+
+/// Most signal blocks a chain may stack (`s2` computed from `s1`, computed from `s0`,
+/// ...) before its output is used: the passes over the equations (units, dimensions,
+/// the substitution into the laws) follow such a chain recursively, so the limit keeps
+/// them well inside a thread's stack (2 MB for a sweep's workers).
+pub const MAX_SIGNAL_DEPTH: usize = 500;
+
+/// Refuse a chain of signal blocks longer than [`MAX_SIGNAL_DEPTH`], naming the block
+/// where it passes the limit. A walk with its own stack (a 30,000-long chain must be an
+/// error, not a stack overflow); a cycle is left to the causality check, which names it.
+pub(super) fn check_depth(model: &crate::graph::Model) -> Result<(), ModelError> {
+    let n = model.signals.len();
+    // signal number of each symbol that is a block output
+    let signal_of = |s: u32| -> Option<usize> {
+        match model.symbols.get(s as usize).map(|y| &y.kind) {
+            Some(SymbolKind::Signal(j)) if *j < n => Some(*j),
+            _ => None,
+        }
+    };
+    let deps = |j: usize| -> Vec<usize> {
+        model
+            .pool
+            .vars_of(&[model.signals[j].def])
+            .into_iter()
+            .filter_map(|v| match v {
+                Var::Unknown(s) => signal_of(s),
+                _ => None,
+            })
+            .filter(|&k| k != j)
+            .collect()
+    };
+    let mut state = vec![0u8; n]; // 0 new, 1 on the stack, 2 done
+    let mut depth = vec![0usize; n];
+    let mut stack: Vec<(usize, Vec<usize>, usize)> = Vec::new();
+    for root in 0..n {
+        if state[root] != 0 {
+            continue;
+        }
+        state[root] = 1;
+        stack.push((root, deps(root), 0));
+        while let Some(top) = stack.last_mut() {
+            if top.2 < top.1.len() {
+                let j = top.1[top.2];
+                top.2 += 1;
+                if state[j] == 0 {
+                    state[j] = 1;
+                    let d = deps(j);
+                    stack.push((j, d, 0));
+                }
+            } else {
+                let i = top.0;
+                let d = 1 + top
+                    .1
+                    .iter()
+                    .filter(|&&j| state[j] == 2)
+                    .map(|&j| depth[j])
+                    .max()
+                    .unwrap_or(0);
+                if d > MAX_SIGNAL_DEPTH {
+                    let sig = &model.signals[i];
+                    return Err(ModelError::new(
+                        ErrorKind::Expression,
+                        sig.loc.clone(),
+                        format!(
+                            "signal '{}' is computed through a chain of more than {MAX_SIGNAL_DEPTH} signal blocks, each from the next; shorten the chain",
+                            sig.block
+                        ),
+                    ));
+                }
+                depth[i] = d;
+                state[i] = 2;
+                stack.pop();
+            }
+        }
+    }
+    Ok(())
+}

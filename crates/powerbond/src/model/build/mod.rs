@@ -75,6 +75,7 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
     for (b, &out) in spec.blocks.iter().zip(&block_syms) {
         blocks::build_block(&mut ctx, b, out, &floc)?;
     }
+    blocks::check_depth(&ctx.model)?;
     outputs::outputs(&mut ctx, &spec, &floc)?;
     crate::dims::check(&spec, &ctx.model)?;
     Ok(ctx.model)

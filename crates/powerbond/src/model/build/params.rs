@@ -143,7 +143,15 @@ pub(super) fn params(
             }
         }
     }
-    resolve_derived_params(&mut ctx.model)?;
+    let weights: Vec<usize> = spec
+        .params
+        .iter()
+        .map(|p| match &p.value.value {
+            Value::Text(s) => 1 + nesting(s),
+            _ => 1,
+        })
+        .collect();
+    resolve_derived_params(&mut ctx.model, &weights)?;
     for p in &ctx.model.params {
         if !p.value.is_finite() {
             return Err(err(
@@ -224,57 +232,140 @@ pub(super) fn valid_name(s: &str, dotted: bool) -> bool {
     }
 }
 
-/// Substitute derived parameters in dependency order; report cycles.
-fn resolve_derived_params(model: &mut Model) -> Result<(), ModelError> {
+/// Most levels of parameter definitions a model may stack: along the deepest chain of
+/// parameters defined through each other (`p0 = "p1"`, `p1 = "2*p2"`, ...), each
+/// parameter counts 1 plus the parentheses nested in its definition. The checks that
+/// follow the chain (units and dimensions) recurse once per level, so the limit keeps
+/// them well inside a thread's stack (2 MB for a sweep's workers); a deeper model is
+/// refused at the parameter where the chain passes the limit.
+pub const MAX_PARAM_DEPTH: usize = 500;
+
+/// The deepest nesting of parentheses in `s`.
+fn nesting(s: &str) -> usize {
+    let (mut d, mut most) = (0usize, 0usize);
+    for c in s.chars() {
+        match c {
+            '(' => {
+                d += 1;
+                most = most.max(d);
+            }
+            ')' => d = d.saturating_sub(1),
+            _ => {}
+        }
+    }
+    most
+}
+
+/// Substitute derived parameters in dependency order; report cycles and chains deeper
+/// than [`MAX_PARAM_DEPTH`] (`weights[i]`: the levels parameter `i` itself adds). The
+/// depth-first walk keeps its own stack (a chain of 30,000 parameters each defined by
+/// the next must not overflow the thread's stack, issue #20).
+fn resolve_derived_params(model: &mut Model, weights: &[usize]) -> Result<(), ModelError> {
     let n = model.params.len();
     let mut state = vec![0u8; n]; // 0 new, 1 visiting, 2 done
-    fn visit(
-        model: &mut Model,
-        i: usize,
-        state: &mut Vec<u8>,
-        path: &mut Vec<usize>,
-    ) -> Result<(), ModelError> {
-        if state[i] == 2 {
-            return Ok(());
+    let mut depth = vec![0usize; n];
+    // (parameter, the parameters its definition uses, the next of them to visit)
+    let mut stack: Vec<(usize, Vec<usize>, usize)> = Vec::new();
+    let deps = |model: &Model, i: usize| -> Vec<usize> {
+        match model.params[i].derived {
+            Some(e) => model
+                .pool
+                .vars_of(&[e])
+                .into_iter()
+                .filter_map(|v| match v {
+                    Var::Param(j) => Some(j as usize),
+                    _ => None,
+                })
+                .collect(),
+            None => Vec::new(),
         }
-        if state[i] == 1 {
-            let names: Vec<String> = path
-                .iter()
-                .skip_while(|&&k| k != i)
-                .map(|&k| model.params[k].name.clone())
-                .chain(std::iter::once(model.params[i].name.clone()))
-                .collect();
-            return Err(ModelError::new(
-                ErrorKind::Cycle,
-                model.params[i].loc.clone(),
-                format!(
-                    "parameters refer to each other in a cycle: {}",
-                    names.join(" -> ")
-                ),
-            ));
+    };
+    for root in 0..n {
+        if state[root] != 0 {
+            continue;
         }
-        state[i] = 1;
-        path.push(i);
-        if let Some(e) = model.params[i].derived {
-            for v in model.pool.vars_of(&[e]) {
-                if let Var::Param(j) = v {
-                    visit(model, j as usize, state, path)?;
+        state[root] = 1;
+        stack.push((root, deps(model, root), 0));
+        while let Some(top) = stack.last_mut() {
+            if top.2 < top.1.len() {
+                let j = top.1[top.2];
+                top.2 += 1;
+                match state[j] {
+                    2 => {}
+                    1 => {
+                        let names: Vec<String> = stack
+                            .iter()
+                            .map(|f| f.0)
+                            .skip_while(|&k| k != j)
+                            .map(|k| model.params[k].name.clone())
+                            .chain(std::iter::once(model.params[j].name.clone()))
+                            .collect();
+                        return Err(ModelError::new(
+                            ErrorKind::Cycle,
+                            model.params[j].loc.clone(),
+                            format!(
+                                "parameters refer to each other in a cycle: {}",
+                                names.join(" -> ")
+                            ),
+                        ));
+                    }
+                    _ => {
+                        state[j] = 1;
+                        let d = deps(model, j);
+                        stack.push((j, d, 0));
+                    }
                 }
+            } else {
+                let i = top.0;
+                let d = weights.get(i).copied().unwrap_or(1)
+                    + top.1.iter().map(|&j| depth[j]).max().unwrap_or(0);
+                if d > MAX_PARAM_DEPTH {
+                    let mut chain: Vec<usize> = stack.iter().map(|f| f.0).collect();
+                    // the parameters below `i` that make it deep
+                    let mut k = i;
+                    while let Some(&j) = deps(model, k).iter().max_by_key(|&&j| depth[j]) {
+                        if depth[j] == 0 {
+                            break;
+                        }
+                        chain.push(j);
+                        k = j;
+                    }
+                    let names: Vec<&str> = chain
+                        .iter()
+                        .map(|&k| model.params[k].name.as_str())
+                        .collect();
+                    let shown = if names.len() > 6 {
+                        format!(
+                            "{} -> ... -> {} ({} parameters)",
+                            names[..3].join(" -> "),
+                            names[names.len() - 2..].join(" -> "),
+                            names.len()
+                        )
+                    } else {
+                        names.join(" -> ")
+                    };
+                    return Err(ModelError::new(
+                        ErrorKind::Expression,
+                        model.params[i].loc.clone(),
+                        format!(
+                            "parameter '{}' is defined through parameters nested more than {MAX_PARAM_DEPTH} levels deep (each parameter of the chain counts 1 plus the parentheses of its definition): {shown}; define it with fewer steps",
+                            model.params[i].name
+                        ),
+                    ));
+                }
+                depth[i] = d;
+                stack.pop();
+                if let Some(e) = model.params[i].derived {
+                    let params = &model.params;
+                    let val = model.pool.eval(e, &|v| match v {
+                        Var::Param(j) => params[j as usize].value,
+                        _ => f64::NAN,
+                    });
+                    model.params[i].value = val;
+                }
+                state[i] = 2;
             }
-            let params = &model.params;
-            let val = model.pool.eval(e, &|v| match v {
-                Var::Param(j) => params[j as usize].value,
-                _ => f64::NAN,
-            });
-            model.params[i].value = val;
         }
-        path.pop();
-        state[i] = 2;
-        Ok(())
-    }
-    let mut path = Vec::new();
-    for i in 0..n {
-        visit(model, i, &mut state, &mut path)?;
     }
     Ok(())
 }
