@@ -649,9 +649,15 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         dt_out: a.dt_out,
         wall_clock_limit: a
             .wall_clock_limit
-            .map(powerbond::experiment::wall_clock_limit)
-            .transpose()
-            .map_err(|e| bad_input(anyhow::anyhow!("--wall-clock-limit: {e}")))?,
+            .map(|w| {
+                powerbond::experiment::wall_clock_limit(w).map_err(|e| {
+                    bad_input(anyhow::anyhow!(
+                        "--wall-clock-limit {}: {e}",
+                        powerbond::solve::fmt_time(w)
+                    ))
+                })
+            })
+            .transpose()?,
         max_steps: match a.max_steps {
             Some(0) => {
                 return Err(bad_input(anyhow::anyhow!(
@@ -710,7 +716,13 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
     for w in &solution.warnings {
         eprintln!("warning: {w}");
     }
-    if let Some(e) = solution.error {
+    if let Some(mut e) = solution.error {
+        // the solver had what compiling left of the limit; name the whole limit
+        if let (powerbond::solve::SolveError::WallClockLimit { limit, .. }, Some(w)) =
+            (&mut e, overrides.wall_clock_limit)
+        {
+            *limit = w;
+        }
         let kept = solution.t.last().copied().unwrap_or(opts.t0);
         let state = match &e {
             powerbond::solve::SolveError::NonFinite { index, .. } => sys

@@ -261,3 +261,194 @@ fn deep_inputs_are_errors_not_stack_overflows() {
     ]);
     assert_code(&o, 0, "sweep within the limit");
 }
+
+/// A loop R1 (e = ra f) - R2 (f = e / rb) on a 1-junction with a capacitor: with
+/// rb = -ra its equation `f (ra + rb) = e_K` is singular at every point.
+const SINGULAR_LOOP: &str = r#"
+[model]
+name = "singular_loop"
+[parameters]
+ra = "1 Ohm"
+rb = "-1 Ohm"
+[elements]
+K  = { type = "C", C = "1 F", q0 = "2 C", domain = "electrical" }
+J  = { type = "1" }
+R1 = { type = "R", effort = "ra * f" }
+R2 = { type = "R", flow = "e / rb" }
+[bonds]
+a1 = "K -> J"
+a2 = "J -> R1"
+a3 = "J -> R2"
+[outputs]
+q = "K.q"
+"#;
+
+/// Issue #20 item 8: an algebraic loop that is singular at the initial point is an error
+/// at `check` (exit 2) naming the loop's elements, not NaN at t = 0 in `simulate`; the
+/// same loop with regular values still runs (q' = -q / (ra + rb) = -q / 2 for rb = 1).
+#[test]
+fn singular_loops_are_errors_at_check() {
+    let exact = write("singular_exact.toml", SINGULAR_LOOP);
+    // Newton loop: R1 e = r1 f + r3 f^3, R2 f = g1 e + g3 e^3 with r1 = -1, g1 = 1,
+    // r3 = g3 = 0: the loop residual f - g1 (e_K - r1 f) = -e_K has no root.
+    let newton = root().join("tests/validation/nonlinear_loop_cubic/model.toml");
+    let out = temp_path("singular.csv");
+    for (args, what) in [
+        (vec!["check", p(&exact)], "exact check"),
+        (vec!["simulate", p(&exact), "-o", p(&out)], "exact simulate"),
+        (
+            vec![
+                "simulate",
+                p(&newton),
+                "--set",
+                "r1=-1",
+                "--set",
+                "r3=0",
+                "--set",
+                "g3=0",
+                "-o",
+                p(&out),
+            ],
+            "newton simulate",
+        ),
+    ] {
+        let o = run(&args);
+        assert_code(&o, 2, what);
+        let e = stderr(&o);
+        assert!(e.contains("algebraic loop through R1, R2"), "{what}: {e}");
+        assert!(e.contains("initial point"), "{what}: {e}");
+    }
+    let regular = write(
+        "regular_loop.toml",
+        &SINGULAR_LOOP.replace("rb = \"-1 Ohm\"", "rb = \"1 Ohm\""),
+    );
+    let o = run(&[
+        "simulate",
+        p(&regular),
+        "-o",
+        p(&out),
+        "--t-end",
+        "1",
+        "--rtol",
+        "1e-9",
+    ]);
+    assert_code(&o, 0, "regular loop");
+    let (_, _, rows) = result_csv(&out);
+    let last = rows.last().unwrap();
+    assert!(
+        (last[1] - 2.0 * (-last[0] / 2.0).exp()).abs() < 1e-6,
+        "{last:?}"
+    );
+}
+
+/// A relay x' = -sign(x) chatters at x = 0 from t = 0.5: every adaptive method ends
+/// with the chattering message (was "maximum number of steps" after 1e6 steps).
+#[test]
+fn a_chattering_relay_ends_with_the_chattering_message() {
+    let f = write(
+        "relay.toml",
+        r#"
+[model]
+name = "relay"
+[signals]
+x = { type = "integrator", input = "if(x > 0, -1, 1)", x0 = 0.5 }
+[outputs]
+x = "x"
+[simulation]
+t_end = 2.0
+dt_out = 0.01
+"#,
+    );
+    let out = temp_path("relay.csv");
+    for solver in ["auto", "bdf", "esdirk34", "tr-bdf2", "tsit45"] {
+        let o = run(&[
+            "simulate",
+            p(&f),
+            "--solver",
+            solver,
+            "-o",
+            p(&out),
+            "--quiet",
+        ]);
+        assert_code(&o, 3, solver);
+        let e = stderr(&o);
+        assert!(e.contains("chatters"), "{solver}: {e}");
+        assert!(!e.contains("maximum number of steps"), "{solver}: {e}");
+        // the rows before the switch are kept: x = 0.5 - t
+        let (_, _, rows) = result_csv(&out);
+        assert!(rows.len() >= 50, "{solver}");
+        for r in rows.iter().filter(|r| r[0] < 0.499) {
+            assert!((r[1] - (0.5 - r[0])).abs() < 1e-6, "{solver}: {r:?}");
+        }
+    }
+}
+
+/// A fixed step beyond the stability the eigenvalues allow warns loudly: RK4 with
+/// h |lambda| = 10 on x' = -1e4 (x - 1), the linearly implicit Euler with h lambda = 2 on
+/// the growth x' = 10 x (which it turns into a sign flip, x(1) = -1 against e^10); a step
+/// within the limits does not.
+#[test]
+fn fixed_steps_beyond_stability_warn() {
+    let stiff = write(
+        "stiff_fixed.toml",
+        "[model]\nname = \"stiff\"\n[signals]\nx = { type = \"integrator\", input = \"-1e4 * (x - 1)\", x0 = 0 }\n[outputs]\nx = \"x\"\n[simulation]\nt_end = 0.01\ndt_out = 0.001\n",
+    );
+    let growth = write(
+        "growth_fixed.toml",
+        "[model]\nname = \"growth\"\n[signals]\nx = { type = \"integrator\", input = \"10 * x\", x0 = 1 }\n[outputs]\nx = \"x\"\n[simulation]\nt_end = 1.0\ndt_out = 0.1\n",
+    );
+    let out = temp_path("fixed.csv");
+    for (f, solver, warn) in [
+        (&stiff, "rk4:1e-3", true),
+        (&stiff, "rk4:1e-4", false),
+        (&stiff, "rosenbrock:1e-3", false), // L-stable on a decaying mode
+        (&growth, "rosenbrock:0.2", true),
+        (&growth, "rosenbrock:1e-3", false),
+        (&growth, "rk4:1e-2", false),
+    ] {
+        let o = run(&[
+            "simulate",
+            p(f),
+            "--solver",
+            solver,
+            "-o",
+            p(&out),
+            "--quiet",
+        ]);
+        let e = stderr(&o);
+        assert!(!e.contains("panicked"), "{e}");
+        assert_eq!(
+            e.contains("warning: fixed_step.stability"),
+            warn,
+            "{solver} on {}: {e}",
+            f.display()
+        );
+        if warn {
+            assert!(e.contains("eigenvalue"), "{e}");
+        }
+    }
+}
+
+/// R = -0 and a subnormal R where the graph forces the conductance form, and a
+/// subnormal C, name the element (issue #20 item 8; was "state 0 became non-finite").
+#[test]
+fn degenerate_values_name_the_element() {
+    let rc =
+        std::fs::read_to_string(root().join("examples/verification/rc_discharge.toml")).unwrap();
+    let out = temp_path("degenerate.csv");
+    for (from, to, element) in [
+        ("R = \"1 Ohm\"", "R = \"-0\"", "R1"),
+        ("R = \"1 Ohm\"", "R = \"5e-320 Ohm\"", "R1"),
+        ("C = \"1 F\"", "C = \"5e-320 F\"", "C1"),
+    ] {
+        assert!(rc.contains(from));
+        let f = write("degenerate.toml", &rc.replacen(from, to, 1));
+        let o = run(&["simulate", p(&f), "-o", p(&out), "--quiet"]);
+        assert!(
+            o.status.code() == Some(2) || o.status.code() == Some(3),
+            "{to}"
+        );
+        let e = stderr(&o);
+        assert!(e.contains(&format!("'{element}'")), "{to}: {e}");
+    }
+}

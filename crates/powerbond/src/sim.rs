@@ -288,6 +288,24 @@ fn finish(sys: &System, sol: crate::solve::Solution, opts: &SolverOptions) -> Si
             symbol: "!=",
         });
     }
+    // a fixed step beyond the stability the model's eigenvalues allow
+    if let (Some(&t0), Some(x0)) = (sol.t.first(), sol.x.first()) {
+        if let Some((m, r, limit)) =
+            crate::solve::stability::fixed_step_check(sys, t0, x0, sol.method)
+        {
+            warnings.push(monitor::Warning {
+                name: "fixed_step.stability".into(),
+                message: m,
+                first_t: t0,
+                last_t: t0,
+                count: 1,
+                of: sol.t.len(),
+                extreme: r,
+                limit,
+                symbol: ">",
+            });
+        }
+    }
     SimResult {
         warnings,
         names: sys.output_names().to_vec(),

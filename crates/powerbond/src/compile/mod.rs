@@ -15,6 +15,7 @@ mod newton;
 pub mod output_units;
 mod regular;
 mod resolve;
+mod singular;
 mod system;
 
 pub use monitor::MonitorInfo;
@@ -62,6 +63,20 @@ pub enum CompileError {
         unknowns: Vec<String>,
         /// Elements on the loop.
         elements: Vec<String>,
+    },
+    /// An algebraic loop with no regular solution at the initial point: singular there at
+    /// the parameter values (a vanishing determinant, a singular Newton Jacobian) or
+    /// without a solution Newton can find.
+    #[error("the algebraic loop through {} has no regular solution at the initial point (t = {} s), so the first evaluation would be NaN: {detail}; its unknowns {} are not determined there (check the signs and values of its laws' parameters, or add a small storage element to break the loop)", elements.join(", "), crate::solve::fmt_time(*t), unknowns.join(", "))]
+    SingularLoopAt {
+        /// Unknown symbols of the loop.
+        unknowns: Vec<String>,
+        /// Elements on the loop.
+        elements: Vec<String>,
+        /// The initial time (s).
+        t: f64,
+        /// What failed there.
+        detail: String,
     },
     /// Signal blocks that feed each other without a state in between.
     #[error("signal blocks form a cycle without a state (algebraic loop of signals): {}", blocks.join(" -> "))]
@@ -124,7 +139,8 @@ impl CompileError {
                 element.split(", ").map(str::to_string).collect()
             }
             CompileError::NonlinearLoop { elements, .. }
-            | CompileError::SingularLoop { elements, .. } => elements.clone(),
+            | CompileError::SingularLoop { elements, .. }
+            | CompileError::SingularLoopAt { elements, .. } => elements.clone(),
             CompileError::SignalLoop { blocks } => blocks.clone(),
             CompileError::NonFiniteInitial { state, .. } => {
                 let el = state.rsplit_once('.').map_or(state.as_str(), |(e, _)| e);
@@ -559,6 +575,7 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
     sys.input_vars = input_vars;
     sys.diag = diag;
     sys.initial_mismatches = mismatches;
+    singular::check_initial(&sys, model.sim.t_start)?;
     Ok(sys)
 }
 

@@ -7,7 +7,10 @@
 use std::time::Instant;
 
 use super::counted::Counted;
-use super::{ds, fixed, Method, OdeSystem, Solution, SolveError, SolverOptions, MAX_EVENT_BURST};
+use super::{
+    ds, fixed, Method, OdeSystem, Solution, SolveError, SolverOptions, MAX_EVENT_BURST,
+    STALL_FRACTION, STALL_STEPS,
+};
 
 /// One integrator instance, stepping forward from where it was started.
 pub(crate) trait Stepper {
@@ -50,6 +53,10 @@ pub(crate) struct Ctx<'c, 's> {
     gmax: Vec<f64>,
     burst: usize,
     last_event: f64,
+    /// Start of the current stall window: (time, steps taken then).
+    stall: (f64, usize),
+    /// The window before it.
+    stall_prev: (f64, usize),
     steps: usize,
     rejected: usize,
     lu: usize,
@@ -101,6 +108,8 @@ pub(crate) fn run(
         armed: vec![true; nr],
         gmax: vec![0.0; nr],
         burst: 0,
+        stall: (f64::NEG_INFINITY, 0),
+        stall_prev: (f64::NEG_INFINITY, 0),
         last_event: f64::NEG_INFINITY,
         steps: 0,
         rejected: 0,
@@ -467,8 +476,33 @@ impl Ctx<'_, '_> {
         }
     }
 
-    fn check_limits(&self, t: f64) -> Result<(), SolveError> {
+    fn check_limits(&mut self, t: f64) -> Result<(), SolveError> {
+        // A switching model whose steps stop advancing: the right-hand side switches at
+        // every step (a relay that chatters, a sliding mode the ODE cannot follow) while
+        // no event is located; say so rather than wait for the step budget.
+        let span = self.opts.t_end - self.opts.t0;
+        if self.steps >= self.stall.1 + STALL_STEPS {
+            if self.nr > 0 && t - self.stall.0 < STALL_FRACTION * span {
+                return Err(self.stalled(t, self.stall));
+            }
+            self.stall_prev = self.stall;
+            self.stall = (t, self.steps);
+        }
         if self.steps >= self.opts.max_steps {
+            // The budget spent creeping along a switch (the last window covered under 1 %
+            // of the span, a switching function at zero): that is the cause to report.
+            let window = if self.steps > self.stall.1 + STALL_STEPS / 2 {
+                self.stall
+            } else {
+                self.stall_prev
+            };
+            if self.nr > 0
+                && self.steps > window.1
+                && t - window.0 < 0.01 * span
+                && self.nearest_root().1 < 1e-3
+            {
+                return Err(self.stalled(t, window));
+            }
             return Err(SolveError::MaxSteps {
                 t,
                 steps: self.steps,
@@ -480,6 +514,26 @@ impl Ctx<'_, '_> {
             }
         }
         Ok(())
+    }
+
+    /// The switching function nearest to zero after the last accepted step (relative to
+    /// its largest magnitude so far): (index, ratio).
+    fn nearest_root(&self) -> (usize, f64) {
+        let r = |i: usize| self.g_prev[i].abs() / self.gmax[i].max(f64::MIN_POSITIVE);
+        (0..self.nr)
+            .map(|i| (i, r(i)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap_or((0, f64::INFINITY))
+    }
+
+    /// The run is stuck at a switch (see [`SolveError::Stalled`]).
+    fn stalled(&self, t: f64, window: (f64, usize)) -> SolveError {
+        SolveError::Stalled {
+            t,
+            root: self.nearest_root().0,
+            steps: self.steps - window.1,
+            from: window.0,
+        }
     }
 
     /// Map a failure of the integrator library, preferring a non-finite rhs as the cause.

@@ -34,6 +34,7 @@ mod ds;
 mod ds_eqn;
 mod fixed;
 mod sparse_lu;
+pub mod stability;
 #[cfg(test)]
 mod tests;
 
@@ -397,6 +398,20 @@ pub enum SolveError {
     /// The model's Jacobian pattern is malformed.
     #[error("invalid Jacobian pattern: {0}")]
     InvalidPattern(String),
+    /// The steps stopped advancing at a switch: [`STALL_STEPS`] steps covered less than
+    /// [`STALL_FRACTION`] of the span while no event was located (the right-hand side
+    /// switches at every step: a relay that chatters, a sliding mode).
+    #[error("root {root} chatters at t = {} s: the right-hand side switches at every step (a relay or a sliding mode the ODE cannot follow), {steps} steps advanced only from t = {} s without locating an event; smooth the switch (a boundary layer such as tanh(x / eps) or a hysteresis) or use a fixed-step method", fmt_time(*t), fmt_time(*from))]
+    Stalled {
+        /// Time reached (s).
+        t: f64,
+        /// The switching function nearest to zero there.
+        root: usize,
+        /// Steps taken in the window.
+        steps: usize,
+        /// Time at the start of the window (s).
+        from: f64,
+    },
     /// Options or initial state rejected before integrating.
     #[error("invalid solver options: {0}")]
     InvalidOptions(String),
@@ -413,6 +428,14 @@ pub enum SolveError {
 /// Root events closer together than `1e-6 × (t_end - t0)`, more than this many in a row, are
 /// treated as chattering ([`SolveError::Chattering`]).
 pub const MAX_EVENT_BURST: usize = 50;
+
+/// A model with switching functions whose last [`STALL_STEPS`] accepted steps advanced
+/// less than this fraction of `t_end - t0` is stuck at a switch
+/// ([`SolveError::Stalled`]).
+pub const STALL_FRACTION: f64 = 1e-6;
+
+/// Steps of the stall window (see [`STALL_FRACTION`]).
+pub const STALL_STEPS: usize = 20_000;
 
 /// Below this many states the implicit methods use dense LU, from it on sparse LU (faer).
 pub const SPARSE_THRESHOLD: usize = 30;
