@@ -216,7 +216,7 @@ fn short_e(x: f64) -> String {
     }
 }
 
-fn fmt_t(t: f64) -> String {
+pub(crate) fn fmt_t(t: f64) -> String {
     let s = format!("{t:.6}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s.is_empty() || s == "-0" {
@@ -429,51 +429,5 @@ impl VerifyOptions {
         };
         validate(&v)?;
         Ok(v)
-    }
-}
-
-/// The sweep table's `verify` cells of one run (the last metric cell: the largest
-/// relative difference and PASS/FAIL against the threshold) and its notes for the
-/// `message` column (the outputs above the threshold, or why the check could not be
-/// made). Nothing when the experiment does not ask for the check.
-pub(crate) fn sweep_cell(
-    res: &crate::experiment::ExperimentResult,
-    cells: &mut [(String, String)],
-    notes: &mut Vec<String>,
-) {
-    let Some(v) = &res.experiment.verify else {
-        return;
-    };
-    let Some(cell) = cells.last_mut() else {
-        return;
-    };
-    match &res.verify {
-        Some(report) => {
-            let worst = report.worst();
-            *cell = (
-                format!("{worst}"),
-                if worst <= v.threshold { "PASS" } else { "FAIL" }.to_string(),
-            );
-            for w in report.warnings() {
-                notes.push(format!(
-                    "{}: {:.3e} of the range at t = {} s",
-                    w.name,
-                    w.extreme,
-                    fmt_t(w.first_t)
-                ));
-            }
-        }
-        None => {
-            *cell = (String::new(), "FAIL".into());
-            if res.error.is_none() {
-                let why = res
-                    .sim
-                    .as_ref()
-                    .and_then(|s| s.warnings.iter().find(|w| w.name == "verify"))
-                    .map(|w| w.message.clone())
-                    .unwrap_or_else(|| "the convergence check could not be made".into());
-                notes.push(format!("verify: {why}"));
-            }
-        }
     }
 }

@@ -53,6 +53,7 @@ mod checks;
 mod files;
 mod options;
 mod report;
+pub(crate) use report::sweep_cell;
 mod run;
 pub use files::{from_path, Scenario};
 pub use options::{

@@ -115,3 +115,49 @@ pub fn summary_table(checks: &[Check]) -> String {
     let _ = writeln!(s, "{passed} passed, {} failed", checks.len() - passed);
     s
 }
+
+/// The sweep table's `verify` cells of one run (the last metric cell: the largest
+/// relative difference and PASS/FAIL against the threshold) and its notes for the
+/// `message` column (the outputs above the threshold, or why the check could not be
+/// made). Nothing when the experiment does not ask for the check.
+pub(crate) fn sweep_cell(
+    res: &super::ExperimentResult,
+    cells: &mut [(String, String)],
+    notes: &mut Vec<String>,
+) {
+    let Some(v) = &res.experiment.verify else {
+        return;
+    };
+    let Some(cell) = cells.last_mut() else {
+        return;
+    };
+    match &res.verify {
+        Some(report) => {
+            let worst = report.worst();
+            *cell = (
+                format!("{worst}"),
+                if worst <= v.threshold { "PASS" } else { "FAIL" }.to_string(),
+            );
+            for w in report.warnings() {
+                notes.push(format!(
+                    "{}: {:.3e} of the range at t = {} s",
+                    w.name,
+                    w.extreme,
+                    crate::verify::fmt_t(w.first_t)
+                ));
+            }
+        }
+        None => {
+            *cell = (String::new(), "FAIL".into());
+            if res.error.is_none() {
+                let why = res
+                    .sim
+                    .as_ref()
+                    .and_then(|s| s.warnings.iter().find(|w| w.name == "verify"))
+                    .map(|w| w.message.clone())
+                    .unwrap_or_else(|| "the convergence check could not be made".into());
+                notes.push(format!("verify: {why}"));
+            }
+        }
+    }
+}

@@ -510,6 +510,7 @@ fn chattering_switch_terminates() {
         match &sol.error {
             None
             | Some(SolveError::Chattering { .. })
+            | Some(SolveError::Stalled { .. })
             | Some(SolveError::MaxSteps { .. })
             | Some(SolveError::ConvergenceFailure { .. })
             | Some(SolveError::StepSizeTooSmall { .. }) => {}

@@ -299,7 +299,7 @@ fn run_one(ctx: &Ctx<'_>, r: usize) -> Result<Row, SweepError> {
             if let Some(e) = &res.error {
                 message = e.clone();
             }
-            crate::verify::sweep_cell(&res, &mut cells, &mut notes);
+            experiment::sweep_cell(&res, &mut cells, &mut notes);
             if !notes.is_empty() {
                 if !message.is_empty() {
                     message.push_str("; ");
