@@ -394,9 +394,15 @@ fn nonlinear_loop_without_solution_reports_time_and_elements() {
         );
     assert!(text.contains("tanh"));
     let model = powerbond::model::load_str("broken.toml", &text).unwrap();
-    let sys = compile(&model, &CompileOptions::default()).unwrap();
-    let r = simulate(&sys, &opts(Method::Bdf, 100.0, 0.1, 1e-8, 1e-10));
-    let err = r.error.expect("the run must fail").to_string();
+    // No solution at the initial point already: an error of the compilation (issue #20
+    // item 8), naming the loop and the time.
+    let err = match compile(&model, &CompileOptions::default()) {
+        Err(e) => e.to_string(),
+        Ok(sys) => {
+            let r = simulate(&sys, &opts(Method::Bdf, 100.0, 0.1, 1e-8, 1e-10));
+            r.error.expect("the run must fail").to_string()
+        }
+    };
     assert!(err.contains("did not converge"), "{err}");
     assert!(err.contains("O1") && err.contains("O2"), "{err}");
     assert!(err.contains("t = "), "{err}");
