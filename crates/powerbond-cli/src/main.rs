@@ -61,6 +61,7 @@ enum Command {
         latex: bool,
     },
     /// Simulate a model and write its outputs as CSV.
+    #[command(allow_negative_numbers = true)]
     Simulate(SimArgs),
     /// Run an experiment file, or every experiment file in a folder: a CSV and plots per
     /// scenario and a summary of the acceptance figures (summary.csv).
@@ -89,13 +90,16 @@ enum Command {
     /// Linearise about an operating point (initial state, steady state or a simulated time):
     /// print A, B, C, D with row and column names, the operating point and the poles, or
     /// write them as CSV, MATLAB or Python.
+    #[command(allow_negative_numbers = true)]
     Linearize(analysis_cmd::LinearizeArgs),
     /// Frequency response of one output to one input about an operating point: write
     /// frequency_hz,magnitude_db,phase_deg as CSV and print the peak, the -3 dB bandwidth, the
     /// -90 deg frequency, gain and phase margins and the poles.
+    #[command(allow_negative_numbers = true)]
     Bode(analysis_cmd::BodeArgs),
     /// Step-response and tracking metrics of a column of a CSV written by simulate or run:
     /// rise time, 2 % and 5 % settling, overshoot, steady-state and tracking error.
+    #[command(allow_negative_numbers = true)]
     Metrics(analysis_cmd::MetricsArgs),
     /// Draw the bond graph (flat, or one node per component) as SVG or Graphviz DOT, with
     /// power half-arrows, causal strokes and the elements in derivative causality or in
@@ -108,9 +112,11 @@ enum Command {
     /// Run one experiment over a grid or a Monte Carlo sample of model parameters, in
     /// parallel: one row per run in sweep.csv (the varied values, the acceptance metrics
     /// with PASS/FAIL, the status) and plots of each metric against a parameter.
+    #[command(allow_negative_numbers = true)]
     Sweep(sweep::SweepArgs),
     /// Plot columns of a CSV written by simulate or run against time, one panel per unit
     /// (units from the header): a quick look without an experiment file.
+    #[command(allow_negative_numbers = true)]
     Plot(quick_plot::PlotArgs),
     /// Join the tables of a sharded sweep (`sweep --shard I/N`) into one, sorted by run,
     /// checking they come from the same sweep and that no run is missing.
@@ -138,10 +144,10 @@ struct SimArgs {
     /// Model file (TOML).
     file: PathBuf,
     /// End time (s); default from the model's [simulation].
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     t_end: Option<f64>,
     /// Output interval (s).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     dt_out: Option<f64>,
     /// CSV file to write (default: standard output).
     #[arg(long, short)]
@@ -152,7 +158,7 @@ struct SimArgs {
     #[arg(long, help = solver_help())]
     solver: Option<String>,
     /// Relative tolerance.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     rtol: Option<f64>,
     /// Absolute tolerance: a value (SI units of each state) or "nominal" (rtol times each
     /// state's nominal magnitude; see [simulation.nominal] in docs/model-format.md).
@@ -162,7 +168,7 @@ struct SimArgs {
     #[arg(long)]
     energy: bool,
     /// Stop with an error when the run takes longer than this wall-clock time (s).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     wall_clock_limit: Option<f64>,
     /// Stop with an error after this many accepted solver steps (default 1000000).
     #[arg(long)]
@@ -177,6 +183,20 @@ struct SimArgs {
     /// file.
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
+    /// Convergence check: solve again with rtol and atol ten times tighter (with the same
+    /// method, or with METHOD: `--verify=esdirk34`) and warn about every output that moves
+    /// by more than --verify-threshold of its range (docs/solvers.md).
+    #[arg(long, value_name = "METHOD", num_args = 0..=1, require_equals = true, default_missing_value = "")]
+    verify: Option<String>,
+    /// Threshold of --verify: largest difference relative to the output's range (default
+    /// 1e-3).
+    #[arg(
+        long,
+        value_name = "FRACTION",
+        requires = "verify",
+        allow_hyphen_values = true
+    )]
+    verify_threshold: Option<f64>,
 }
 
 /// How a command failed; [`exit_code`] turns it into the process's exit code.
@@ -373,6 +393,9 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 tnames(sys.state_names())
             )?;
             writeln!(o, "  outputs: {}", tnames(sys.output_names()))?;
+            for m in sys.initial_mismatches() {
+                writeln!(o, "  warning: initial value: {}", term(&m.to_string()))?;
+            }
             if !sys.report.derivative.is_empty() {
                 writeln!(
                     o,
@@ -662,6 +685,7 @@ fn load_with(file: &Path, sets: &[String]) -> Result<Model, Failure> {
 }
 
 fn simulate(a: SimArgs) -> Result<(), Failure> {
+    let started = std::time::Instant::now();
     let plot_format = match &a.plot {
         Some(p) => Some(quick_plot::image_format(p, "--plot")?),
         None => None,
@@ -671,6 +695,13 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
             output::refuse_input(out, &[&a.file], flag)?;
         }
     }
+    let verify = match &a.verify {
+        Some(m) => Some(
+            powerbond::verify::VerifyOptions::from_flag(m, a.verify_threshold)
+                .map_err(|e| bad_input(anyhow::anyhow!("--{e}")))?,
+        ),
+        None => None,
+    };
     let model = load_with(&a.file, &a.set)?;
     let sys = compile_model(&model, a.energy)?;
     let method = match &a.solver {
@@ -686,15 +717,17 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         atol: a.atol.clone(),
         t_end: a.t_end,
         dt_out: a.dt_out,
-        wall_clock_limit: match a.wall_clock_limit {
-            Some(w) if w.is_finite() && w > 0.0 => Some(std::time::Duration::from_secs_f64(w)),
-            Some(w) => {
-                return Err(bad_input(anyhow::anyhow!(
-                    "--wall-clock-limit {w}: must be a positive number of seconds"
-                )))
-            }
-            None => None,
-        },
+        wall_clock_limit: a
+            .wall_clock_limit
+            .map(|w| {
+                powerbond::experiment::wall_clock_limit(w).map_err(|e| {
+                    bad_input(anyhow::anyhow!(
+                        "--wall-clock-limit {}: {e}",
+                        powerbond::solve::fmt_time(w)
+                    ))
+                })
+            })
+            .transpose()?,
         max_steps: match a.max_steps {
             Some(0) => {
                 return Err(bad_input(anyhow::anyhow!(
@@ -709,6 +742,10 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
     opts.cancel = Some(signals::cancel_flag());
     powerbond::sim::limits::check_result_size(&sys, &opts)
         .map_err(|m| bad_input(anyhow::anyhow!("{}: {m}", a.file.display())))?;
+    // the wall-clock limit counts reading and compiling the model too
+    opts.wall_clock_limit =
+        powerbond::experiment::remaining_wall_clock(opts.wall_clock_limit, started.elapsed())
+            .map_err(failed)?;
     let result = progress::simulate(&sys, &opts, &model.name, a.quiet);
     // Write what was computed, even after a failure.
     match &a.out {
@@ -725,7 +762,14 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
     if let (Some(p), Some(f)) = (&a.plot, plot_format) {
         quick_plot::simulation(&result, &model.name, p, f)?;
     }
-    let solution = result;
+    let mut solution = result;
+    if let Some(v) = &verify {
+        if let Ok(report) = powerbond::verify::annotate(&sys, &opts, &mut solution, v) {
+            if !a.quiet {
+                eprint!("{report}");
+            }
+        }
+    }
     if a.stats {
         eprintln!("{}", solution.stats);
         match &solution.auto {
@@ -739,7 +783,13 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
     for w in &solution.warnings {
         eprintln!("warning: {}", term(&w.to_string()));
     }
-    if let Some(e) = solution.error {
+    if let Some(mut e) = solution.error {
+        // the solver had what compiling left of the limit; name the whole limit
+        if let (powerbond::solve::SolveError::WallClockLimit { limit, .. }, Some(w)) =
+            (&mut e, overrides.wall_clock_limit)
+        {
+            *limit = w;
+        }
         let kept = solution.t.last().copied().unwrap_or(opts.t0);
         if let powerbond::solve::SolveError::Interrupted { .. } = e {
             return Err(interrupted(anyhow::anyhow!(

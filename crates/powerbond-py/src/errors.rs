@@ -116,15 +116,15 @@ pub fn lib_error(py: Python<'_>, e: powerbond::Error) -> PyErr {
     let text = chain_text(&e);
     match &e {
         Error::Model(m) => model_error(py, m),
-        Error::Compile { loc, source } => {
-            let kind = match **source {
+        Error::Compile { loc, error } => {
+            let kind = match **error {
                 powerbond::compile::CompileError::Internal(_) => "internal",
                 _ => "compile",
             };
             if kind == "internal" {
                 PyRuntimeError::new_err(text)
             } else {
-                model_error_at(py, text, loc, kind, &source.to_string())
+                model_error_at(py, text, loc, kind, &error.to_string())
             }
         }
         Error::Sweep(powerbond::sweep::SweepError::Model(m)) => model_error(py, m),

@@ -455,6 +455,7 @@ pub fn sweep(
         let opts = powerbond::sweep::SweepRunOptions {
             jobs,
             runs_dir: None,
+            cancel: None,
         };
         let out = sw.run(&opts, &mut |p| {
             if let Some(cb) = &progress {

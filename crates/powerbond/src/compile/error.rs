@@ -58,6 +58,23 @@ pub enum CompileError {
         /// has no file).
         loc: Loc,
     },
+    /// An algebraic loop with no regular solution at the initial point: singular there at
+    /// the parameter values (a vanishing determinant, a singular Newton Jacobian) or
+    /// without a solution Newton can find.
+    #[error("the algebraic loop through {} has no regular solution at the initial point (t = {} s), so the first evaluation would be NaN: {detail}; its unknowns {} are not determined there (check the signs and values of its laws' parameters, or add a small storage element to break the loop)", elements.join(", "), crate::solve::fmt_time(*t), unknowns.join(", "))]
+    SingularLoopAt {
+        /// Unknown symbols of the loop.
+        unknowns: Vec<String>,
+        /// Elements on the loop.
+        elements: Vec<String>,
+        /// The initial time (s).
+        t: f64,
+        /// What failed there.
+        detail: String,
+        /// Where the loop's first element is declared (file:line:col; line 0 when the
+        /// model has no file).
+        loc: Loc,
+    },
     /// Signal blocks that feed each other without a state in between.
     #[error("signal blocks form a cycle without a state (algebraic loop of signals): {}", blocks.join(" -> "))]
     SignalLoop {
@@ -106,6 +123,7 @@ impl CompileError {
             | CompileError::DerivativeNonlinear { loc, .. }
             | CompileError::NonlinearLoop { loc, .. }
             | CompileError::SingularLoop { loc, .. }
+            | CompileError::SingularLoopAt { loc, .. }
             | CompileError::SignalLoop { loc, .. }
             | CompileError::NonFiniteInitial { loc, .. }
             | CompileError::ZeroResistance { loc, .. } => Some(loc),
@@ -121,7 +139,8 @@ impl CompileError {
                 element.split(", ").map(str::to_string).collect()
             }
             CompileError::NonlinearLoop { elements, .. }
-            | CompileError::SingularLoop { elements, .. } => elements.clone(),
+            | CompileError::SingularLoop { elements, .. }
+            | CompileError::SingularLoopAt { elements, .. } => elements.clone(),
             CompileError::SignalLoop { blocks, .. } => blocks.clone(),
             CompileError::NonFiniteInitial { state, .. } => {
                 let el = state.rsplit_once('.').map_or(state.as_str(), |(e, _)| e);

@@ -16,6 +16,7 @@ mod newton;
 pub mod output_units;
 mod regular;
 mod resolve;
+mod singular;
 mod system;
 
 use error::causality_names;
@@ -458,6 +459,7 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
     sys.input_vars = input_vars;
     sys.diag = diag;
     sys.initial_mismatches = mismatches;
+    singular::check_initial(&sys, model, model.sim.t_start)?;
     Ok(sys)
 }
 

@@ -54,11 +54,15 @@ mod options;
 mod plot;
 mod read;
 mod report;
+pub(crate) use report::sweep_cell;
 mod run;
 #[cfg(test)]
 mod tests;
 pub use files::{from_path, Scenario};
-pub use options::{check_options, solver_options, OptionsError, SimOverrides, MAX_OUTPUT_POINTS};
+pub use options::{
+    check_options, remaining_wall_clock, solver_options, wall_clock_limit, OptionsError,
+    SimOverrides, MAX_OUTPUT_POINTS, MAX_WALL_CLOCK_LIMIT, MIN_RELATIVE_INTERVAL, MIN_SPAN,
+};
 pub use plot::{PlotKind, PlotPanel, PlotSpec};
 pub use read::read_experiment_str;
 pub use report::{summary_csv, summary_table, warnings_csv, warnings_text};
@@ -172,6 +176,9 @@ pub struct Experiment {
     /// E_diss, E_residual) and check the energy balance (an `energy_balance` warning when
     /// the residual exceeds the tolerance; see `docs/errors.md`).
     pub energy: bool,
+    /// `[simulation] verify = true` (or `"METHOD"`) with an optional `verify_threshold`:
+    /// check the run's convergence with [`crate::verify::annotate`] (time experiments).
+    pub verify: Option<crate::verify::VerifyOptions>,
     /// Columns to keep (empty: all).
     pub columns: Vec<String>,
     /// Analysis.
@@ -212,6 +219,8 @@ pub struct ExperimentResult {
     pub freq: Option<FrequencyResponse>,
     /// Checked bounds.
     pub checks: Vec<Check>,
+    /// The convergence check, when the experiment asks for it and it could be made.
+    pub verify: Option<crate::verify::VerifyReport>,
     /// A failure that stopped the run (the partial result is kept).
     pub error: Option<String>,
     /// Wall time of the run (s).
