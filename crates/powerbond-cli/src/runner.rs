@@ -195,6 +195,16 @@ fn write_outputs(res: &ExperimentResult, opts: &RunOptions) -> anyhow::Result<()
             draw(&fig, &opts.out, name)?;
         }
     }
+    // Band and drive-iteration experiments: their tables and plots (docs/control.md).
+    for tab in &res.tables {
+        let stem = format!("{name}-{}", tab.suffix);
+        let path = opts.out.join(format!("{stem}.csv"));
+        std::fs::write(&path, tab.to_csv())
+            .with_context(|| format!("writing {}", path.display()))?;
+        if opts.plots && !tab.rows.is_empty() {
+            draw(&plot::table_figure(tab), &opts.out, &stem)?;
+        }
+    }
     Ok(())
 }
 

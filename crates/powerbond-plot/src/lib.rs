@@ -25,7 +25,9 @@
 //! file: its parts share the private plan types and read best in order.
 
 mod figures;
+mod tables;
 pub use figures::{experiment_figure, quantity_name, signal_panels, time_panels, tracking, Signal};
+pub use tables::table_figure;
 
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::Shift;

@@ -97,6 +97,7 @@ pub mod analysis;
 pub mod causality;
 pub mod compile;
 pub mod components;
+pub mod control;
 pub mod diagram;
 pub mod dims;
 pub mod error;

@@ -49,15 +49,21 @@ use crate::model::{ErrorKind, ModelError, SourceMap};
 use crate::sim::SimResult;
 use crate::solve::Method;
 
+mod band;
 mod checks;
 mod files;
+mod ilc;
 mod options;
 mod report;
 mod run;
+mod tables;
+pub use band::{BandSpec, Variant};
 pub use files::{from_path, Scenario};
+pub use ilc::IlcSpec;
 pub use options::{check_options, solver_options, OptionsError, SimOverrides, MAX_OUTPUT_POINTS};
 pub use report::{summary_csv, summary_table, warnings_csv, warnings_text};
 pub use run::{model_param_names, run, run_with_progress, EmbeddedSource, FileSource, ModelSource};
+pub use tables::ResultTable;
 
 /// The place of a whole file (no line known).
 fn file_loc(file: &str) -> Loc {
@@ -70,7 +76,7 @@ fn file_loc(file: &str) -> Loc {
 use toml::de::{DeTable, DeValue};
 
 /// The metrics an acceptance bound can name.
-pub const METRICS: &str = "overshoot_percent, settling_time_2, settling_time_5, rise_time, steady_state_error, rms_error, rms_error_percent (of `scale`), max_error, max, min, final, mean, peak_db, peak_hz, phase_crossing_hz (at `phase`, default -90 deg), bandwidth_hz, dc_gain_db, gain_margin_db, phase_crossover_hz, phase_margin_deg, gain_crossover_hz, completed (1 when the run reached its end)";
+pub const METRICS: &str = "overshoot_percent, settling_time_2, settling_time_5, rise_time, steady_state_error, rms_error, rms_error_percent (of `scale`), max_error, max, min, final, mean, peak_db, peak_hz, phase_crossing_hz (at `phase`, default -90 deg), bandwidth_hz, dc_gain_db, gain_margin_db, phase_crossover_hz, phase_margin_deg, gain_crossover_hz, completed (1 when the run reached its end), band_rms_error_percent (band: the largest over f_from..f_to), band_gain_error_db, band_phase_error_deg, ilc_rms_error_percent (ilc: the last iteration), ilc_first_rms_error_percent, robust_error_ratio (band, ilc: worst variant over nominal)";
 
 /// What an experiment analyses.
 #[derive(Clone, Debug, PartialEq)]
@@ -103,6 +109,10 @@ pub enum Kind {
         /// simulation of this length (s) instead of the initial state.
         settle: Option<f64>,
     },
+    /// Closed-loop sine tests across a frequency band (`[band]`, docs/control.md).
+    Band(Box<BandSpec>),
+    /// Drive iteration on one profile (`[ilc]`, docs/control.md).
+    Ilc(Box<IlcSpec>),
 }
 
 // The operating point and the response kind live in `analysis`; their old paths stay.
@@ -202,6 +212,10 @@ pub struct Acceptance {
     pub min: Option<f64>,
     /// Upper bound.
     pub max: Option<f64>,
+    /// Lowest frequency of a band metric (Hz).
+    pub f_from: Option<f64>,
+    /// Highest frequency of a band metric (Hz).
+    pub f_to: Option<f64>,
     /// Target with a tolerance: |value - target| <= tol (or tol_percent of the target).
     pub target: Option<f64>,
     /// Absolute tolerance around the target.
@@ -282,6 +296,8 @@ pub struct ExperimentResult {
     pub error: Option<String>,
     /// Wall time of the run (s).
     pub seconds: f64,
+    /// Extra tables (band and ilc experiments), written as `<name>-<suffix>.csv`.
+    pub tables: Vec<ResultTable>,
 }
 
 fn err(map: &SourceMap, off: usize, kind: ErrorKind, msg: impl Into<String>) -> ModelError {
@@ -432,6 +448,8 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
     let mut kind = "time".to_string();
     let mut freq: Option<(String, String, f64, f64, usize)> = None;
     let mut freq_extra = FreqExtra::default();
+    let mut band_spec: Option<BandSpec> = None;
+    let mut ilc_spec: Option<IlcSpec> = None;
     let mut saw = false;
     let mut plot_at: Option<usize> = None;
     for (k, v) in doc.get_ref().iter() {
@@ -457,6 +475,8 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
                     }
                 }
             }
+            "band" => band_spec = Some(band::read(&map, v)?),
+            "ilc" => ilc_spec = Some(ilc::read(&map, v)?),
             "set" => {
                 for (kk, vv) in table(&map, v, "[set]")?.iter() {
                     ex.set
@@ -731,6 +751,22 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
     }
     ex.kind = match (kind.as_str(), freq) {
         ("time", _) => Kind::Time,
+        ("band", _) => Kind::Band(Box::new(band_spec.take().ok_or_else(|| {
+            err(
+                &map,
+                0,
+                ErrorKind::Missing,
+                "a band experiment needs a [band] section",
+            )
+        })?)),
+        ("ilc", _) => Kind::Ilc(Box::new(ilc_spec.take().ok_or_else(|| {
+            err(
+                &map,
+                0,
+                ErrorKind::Missing,
+                "an ilc experiment needs an [ilc] section",
+            )
+        })?)),
         ("frequency", Some((input, output, f_min, f_max, points))) => Kind::Frequency {
             input,
             output,
@@ -756,10 +792,18 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
                 &map,
                 0,
                 ErrorKind::UnknownType,
-                format!("unknown experiment kind '{other}' (time, frequency)"),
+                format!("unknown experiment kind '{other}' (time, frequency, band, ilc)"),
             ))
         }
     };
+    if band_spec.is_some() || ilc_spec.is_some() {
+        return Err(err(
+            &map,
+            0,
+            ErrorKind::UnknownKey,
+            "[band] and [ilc] belong to experiments of kind \"band\" and \"ilc\"",
+        ));
+    }
     if let Some(off) = plot_at {
         check_plot(&map, off, &ex)?;
     }
@@ -880,6 +924,8 @@ fn read_acceptance(map: &SourceMap, v: &SV<'_>) -> Result<Acceptance, ModelError
         phase: None,
         min: None,
         max: None,
+        f_from: None,
+        f_to: None,
         target: None,
         tol: None,
         tol_percent: None,
@@ -910,6 +956,8 @@ fn read_acceptance(map: &SourceMap, v: &SV<'_>) -> Result<Acceptance, ModelError
             "phase" => a.phase = Some(num(map, x, &w)?),
             "min" => a.min = Some(num(map, x, &w)?),
             "max" => a.max = Some(num(map, x, &w)?),
+            "f_from" => a.f_from = Some(num(map, x, &w)?),
+            "f_to" => a.f_to = Some(num(map, x, &w)?),
             "target" => a.target = Some(num(map, x, &w)?),
             "tol" => a.tol = Some(num(map, x, &w)?),
             "tol_percent" => a.tol_percent = Some(num(map, x, &w)?),
@@ -920,7 +968,7 @@ fn read_acceptance(map: &SourceMap, v: &SV<'_>) -> Result<Acceptance, ModelError
                     k.span().start,
                     other,
                     "[[acceptance]]",
-                    "metric, signal, reference, t_from, t_to, scale, phase, min, max, target, tol, tol_percent, label",
+                    "metric, signal, reference, t_from, t_to, scale, phase, min, max, f_from, f_to, target, tol, tol_percent, label",
                 ))
             }
         }

@@ -104,6 +104,11 @@ pub fn run_with_progress(
     extra_set: &[(String, String)],
     progress: Option<&dyn Fn(crate::sim::Progress)>,
 ) -> Result<ExperimentResult, ModelError> {
+    match &ex.kind {
+        Kind::Band(b) => return super::band::run(ex, b, source, extra_set),
+        Kind::Ilc(s) => return super::ilc::run(ex, s, source, extra_set),
+        _ => {}
+    }
     let start = std::time::Instant::now();
     let (text, name) = source.model_text(&ex.model)?;
     let mut spec = crate::model::read_model_str(&name, &text)?;
@@ -117,7 +122,7 @@ pub fn run_with_progress(
             v.extend(rates.iter().cloned());
             v
         }
-        Kind::Time => Vec::new(),
+        Kind::Time | Kind::Band(_) | Kind::Ilc(_) => Vec::new(),
     };
     let sys = compile(
         &model,
@@ -157,6 +162,7 @@ pub fn run_with_progress(
         checks: Vec::new(),
         error: None,
         seconds: 0.0,
+        tables: Vec::new(),
     };
     match &ex.kind {
         Kind::Time => {
@@ -234,6 +240,7 @@ pub fn run_with_progress(
                 Err(e) => result.error = Some(e.to_string()),
             }
         }
+        Kind::Band(_) | Kind::Ilc(_) => {}
     }
     result.seconds = start.elapsed().as_secs_f64();
     Ok(result)

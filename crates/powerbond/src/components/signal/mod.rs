@@ -2,6 +2,8 @@
 
 mod pid;
 mod reference;
+mod reference_multisine;
+mod servo_feedforward;
 
 use super::ComponentDef;
 
@@ -11,4 +13,6 @@ pub static ALL: &[&ComponentDef] = &[
     &reference::REFERENCE_STEP,
     &reference::REFERENCE_SINE,
     &reference::REFERENCE_TABLE,
+    &reference_multisine::REFERENCE_MULTISINE,
+    &servo_feedforward::SERVO_FEEDFORWARD,
 ];
