@@ -6,7 +6,8 @@
 //! gain = 1.0           # learning gain
 //! filter_hz = 40.0     # corner of the zero-phase filter (Hz)
 //! f_max = 60.0         # highest harmonic of the correction (Hz; default 1.5 filter_hz)
-//! drive = "r_corr"     # an expression signal of the model (m), replaced by the correction
+//! drive = "r_corr"     # an expression signal of the model, replaced by the correction
+//! unit = "m"           # the drive's unit (the correction's coefficients carry it)
 //! reference = "r"      # desired response (output)
 //! response = "x"
 //! at = "steady"        # operating point of the linearisation (as in [frequency])
@@ -19,7 +20,7 @@
 //! The closed loop `T(f)` from `drive` to `response` is linearised once about the
 //! operating point of the nominal model; every run after the first adds the update of
 //! [`crate::control::ilc::update`] to the correction, a Fourier series over the run
-//! length whose coefficients are model parameters `ilc_a<k>`, `ilc_b<k>` (m). A variant
+//! length whose coefficients are model parameters `ilc_a<k>`, `ilc_b<k>` (the drive's unit). A variant
 //! repeats the iterations on its perturbed plant with the nominal `T`.
 
 use super::band::{prepare, read_variants, Variant};
@@ -42,6 +43,8 @@ pub struct IlcSpec {
     pub f_max: Option<f64>,
     /// The expression signal replaced by the correction.
     pub drive: String,
+    /// The drive's unit (SI text, e.g. `m`, `V`).
+    pub unit: String,
     /// Desired response.
     pub reference: String,
     /// Response.
@@ -68,6 +71,7 @@ pub(super) fn read(map: &SourceMap, v: &SV<'_>) -> Result<IlcSpec, ModelError> {
         filter_hz: 40.0,
         f_max: None,
         drive: String::new(),
+        unit: "m".into(),
         reference: "r".into(),
         response: "x".into(),
         at: analysis::OperatingPoint::Initial,
@@ -91,6 +95,10 @@ pub(super) fn read(map: &SourceMap, v: &SV<'_>) -> Result<IlcSpec, ModelError> {
             "filter_hz" => s.filter_hz = positive(map, x, &w)?,
             "f_max" => s.f_max = Some(positive(map, x, &w)?),
             "drive" => s.drive = text(map, x, &w)?,
+            "unit" => {
+                s.unit = text(map, x, &w)?;
+                crate::units::parse_quantity(&format!("1 {}", s.unit)).map_err(|e| err(map, x.span().start, ErrorKind::Unit, format!("{w}: {e}")))?;
+            }
             "reference" => s.reference = text(map, x, &w)?,
             "response" => s.response = text(map, x, &w)?,
             "at" => {
@@ -108,7 +116,7 @@ pub(super) fn read(map: &SourceMap, v: &SV<'_>) -> Result<IlcSpec, ModelError> {
                     k.span().start,
                     other,
                     "[ilc]",
-                    "iterations, gain, filter_hz, f_max, drive, reference, response, at, hold, settle, t_from, t_to, variants",
+                    "iterations, gain, filter_hz, f_max, drive, unit, reference, response, at, hold, settle, t_from, t_to, variants",
                 ))
             }
         }
@@ -200,10 +208,11 @@ fn iterate(
     if n_bins > 4000 {
         return Err(ModelError::new(ErrorKind::NonPhysical, super::file_loc(&ex.file), format!("[ilc]: {n_bins} harmonics up to {f_max} Hz over {period} s; at most 4000 (lower f_max or the run length)")));
     }
-    let mut extra = vec![("ilc_a0".to_string(), format!("0 m"))];
+    let zero = format!("0 {}", s.unit);
+    let mut extra = vec![("ilc_a0".to_string(), zero.clone())];
     for k in 1..=n_bins {
-        extra.push((format!("ilc_a{k}"), "0 m".into()));
-        extra.push((format!("ilc_b{k}"), "0 m".into()));
+        extra.push((format!("ilc_a{k}"), zero.clone()));
+        extra.push((format!("ilc_b{k}"), zero.clone()));
     }
     let drive = vec![(s.drive.clone(), series_expr(n_bins, period))];
     let mut p = prepare(ex, source, set, &extra, &drive, Vec::new())?;
@@ -212,8 +221,14 @@ fn iterate(
     let t_k = match t_k {
         Some(t) => t,
         None => {
-            let zero = vec![(s.drive.clone(), "0 m".to_string())];
-            let lin = prepare(ex, source, set, &[], &zero, vec![s.drive.clone()])?;
+            let lin = prepare(
+                ex,
+                source,
+                set,
+                &[],
+                &[(s.drive.clone(), zero.clone())],
+                vec![s.drive.clone()],
+            )?;
             let req = analysis::OperatingPointRequest {
                 at: s.at.clone(),
                 hold: s.hold.clone(),
