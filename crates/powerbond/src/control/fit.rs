@@ -116,8 +116,9 @@ fn solve3(mut m: [[f64; 3]; 3], mut r: [f64; 3]) -> Option<[f64; 3]> {
         r.swap(k, p);
         for i in k + 1..3 {
             let f = m[i][k] / m[k][k];
-            for j in k..3 {
-                m[i][j] -= f * m[k][j];
+            let row_k = m[k];
+            for (v, &pivot) in m[i].iter_mut().zip(&row_k).skip(k) {
+                *v -= f * pivot;
             }
             r[i] -= f * r[k];
         }
