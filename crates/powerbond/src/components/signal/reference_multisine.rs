@@ -100,15 +100,22 @@ fn number(ex: &Expansion<'_>, name: &str) -> Result<f64, ModelError> {
     })?;
     match &v.value {
         Value::Number(x) => Ok(*x),
-        Value::Text(t) => crate::units::parse_quantity(t)
-            .map(|q| q.value)
-            .map_err(|e| {
-                ModelError::new(
-                    ErrorKind::Unit,
-                    v.loc.clone(),
-                    format!("component '{}': '{name}': {e}", ex.name),
-                )
-            }),
+        Value::Text(t) => {
+            // "5 s", or the expression form of a quantity, "5[s]"
+            let t = match t.trim().strip_suffix(']').and_then(|x| x.split_once('[')) {
+                Some((num, unit)) => format!("{num} {unit}"),
+                None => t.clone(),
+            };
+            crate::units::parse_quantity(&t)
+                .map(|q| q.value)
+                .map_err(|e| {
+                    ModelError::new(
+                        ErrorKind::Unit,
+                        v.loc.clone(),
+                        format!("component '{}': '{name}': {e}", ex.name),
+                    )
+                })
+        }
         _ => Err(ModelError::new(
             ErrorKind::Type,
             v.loc.clone(),
