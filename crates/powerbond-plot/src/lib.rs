@@ -28,9 +28,11 @@
 //! plotters drawing, `output.rs` PNG/SVG rendering and writing.
 
 mod figures;
+mod tables;
 pub use figures::{
     experiment_figure, quantity_name, result_panels, signal_panels, time_panels, tracking, Signal,
 };
+pub use tables::table_figure;
 
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::Shift;

@@ -48,17 +48,22 @@ use crate::graph::Loc;
 use crate::sim::SimResult;
 use crate::solve::Method;
 
+mod band;
 mod checks;
 mod files;
+mod ilc;
 mod options;
 mod plot;
 mod read;
 mod report;
 pub(crate) use report::sweep_cell;
 mod run;
+mod tables;
 #[cfg(test)]
 mod tests;
+pub use band::{BandSpec, Variant};
 pub use files::{from_path, Scenario};
+pub use ilc::IlcSpec;
 pub use options::{
     check_options, remaining_wall_clock, solver_options, wall_clock_limit, OptionsError,
     SimOverrides, MAX_OUTPUT_POINTS, MAX_WALL_CLOCK_LIMIT, MIN_RELATIVE_INTERVAL, MIN_SPAN,
@@ -70,6 +75,7 @@ pub use run::{
     model_param_names, run, run_controlled, run_with_progress, EmbeddedSource, FileSource,
     ModelSource, RunControl,
 };
+pub use tables::ResultTable;
 
 /// The place of a whole file (no line known).
 fn file_loc(file: &str) -> Loc {
@@ -81,7 +87,7 @@ fn file_loc(file: &str) -> Loc {
 }
 
 /// The metrics an acceptance bound can name.
-pub const METRICS: &str = "overshoot_percent, settling_time_2, settling_time_5, rise_time, steady_state_error, rms_error, rms_error_percent (of `scale`), max_error, max, min, final, mean, peak_db, peak_hz, phase_crossing_hz (at `phase`, default -90 deg), bandwidth_hz, dc_gain_db, gain_margin_db, phase_crossover_hz, phase_margin_deg, gain_crossover_hz, completed (1 when the run reached its end)";
+pub const METRICS: &str = "overshoot_percent, settling_time_2, settling_time_5, rise_time, steady_state_error, rms_error, rms_error_percent (of `scale`), max_error, max, min, final, mean, peak_db, peak_hz, phase_crossing_hz (at `phase`, default -90 deg), bandwidth_hz, dc_gain_db, gain_margin_db, phase_crossover_hz, phase_margin_deg, gain_crossover_hz, completed (1 when the run reached its end), band_rms_error_percent (band: the largest over f_from..f_to), band_gain_error_db, band_phase_error_deg, ilc_rms_error_percent (ilc: the last iteration), ilc_first_rms_error_percent, robust_error_ratio (band, ilc: worst variant over nominal)";
 
 /// What an experiment analyses.
 #[derive(Clone, Debug, PartialEq)]
@@ -114,6 +120,10 @@ pub enum Kind {
         /// simulation of this length (s) instead of the initial state.
         settle: Option<f64>,
     },
+    /// Closed-loop sine tests across a frequency band (`[band]`, docs/control.md).
+    Band(Box<BandSpec>),
+    /// Drive iteration on one profile (`[ilc]`, docs/control.md).
+    Ilc(Box<IlcSpec>),
 }
 
 // The operating point and the response kind live in `analysis`; their old paths stay.
@@ -140,6 +150,10 @@ pub struct Acceptance {
     pub min: Option<f64>,
     /// Upper bound.
     pub max: Option<f64>,
+    /// Lowest frequency of a band metric (Hz).
+    pub f_from: Option<f64>,
+    /// Highest frequency of a band metric (Hz).
+    pub f_to: Option<f64>,
     /// Target with a tolerance: |value - target| <= tol (or tol_percent of the target).
     pub target: Option<f64>,
     /// Absolute tolerance around the target.
@@ -225,4 +239,6 @@ pub struct ExperimentResult {
     pub error: Option<String>,
     /// Wall time of the run (s).
     pub seconds: f64,
+    /// Extra tables (band and ilc experiments), written as `<name>-<suffix>.csv`.
+    pub tables: Vec<ResultTable>,
 }

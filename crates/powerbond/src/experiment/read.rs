@@ -168,6 +168,8 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
     let mut verify_threshold: Option<(f64, usize)> = None;
     let mut freq: Option<(String, String, f64, f64, usize)> = None;
     let mut freq_extra = FreqExtra::default();
+    let mut band_spec: Option<BandSpec> = None;
+    let mut ilc_spec: Option<IlcSpec> = None;
     let mut saw = false;
     let mut plot_at: Option<usize> = None;
     for (k, v) in doc.get_ref().iter() {
@@ -193,6 +195,8 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
                     }
                 }
             }
+            "band" => band_spec = Some(super::band::read(&map, v)?),
+            "ilc" => ilc_spec = Some(super::ilc::read(&map, v)?),
             "set" => {
                 for (kk, vv) in table(&map, v, "[set]")?.iter() {
                     ex.set
@@ -415,6 +419,22 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
     }
     ex.kind = match (kind.as_str(), freq) {
         ("time", _) => Kind::Time,
+        ("band", _) => Kind::Band(Box::new(band_spec.take().ok_or_else(|| {
+            err(
+                &map,
+                0,
+                ErrorKind::Missing,
+                "a band experiment needs a [band] section",
+            )
+        })?)),
+        ("ilc", _) => Kind::Ilc(Box::new(ilc_spec.take().ok_or_else(|| {
+            err(
+                &map,
+                0,
+                ErrorKind::Missing,
+                "an ilc experiment needs an [ilc] section",
+            )
+        })?)),
         ("frequency", Some((input, output, f_min, f_max, points))) => Kind::Frequency {
             input,
             output,
@@ -440,10 +460,18 @@ pub fn read_experiment_str(file: &str, src: &str) -> Result<Experiment, ModelErr
                 &map,
                 0,
                 ErrorKind::UnknownType,
-                format!("unknown experiment kind '{other}' (time, frequency)"),
+                format!("unknown experiment kind '{other}' (time, frequency, band, ilc)"),
             ))
         }
     };
+    if band_spec.is_some() || ilc_spec.is_some() {
+        return Err(err(
+            &map,
+            0,
+            ErrorKind::UnknownKey,
+            "[band] and [ilc] belong to experiments of kind \"band\" and \"ilc\"",
+        ));
+    }
     ex.verify = match (verify, verify_threshold) {
         (Some((m, at)), th) => {
             if !matches!(kind.as_str(), "time") {
@@ -503,6 +531,8 @@ fn read_acceptance(map: &SourceMap, v: &SV<'_>) -> Result<Acceptance, ModelError
         phase: None,
         min: None,
         max: None,
+        f_from: None,
+        f_to: None,
         target: None,
         tol: None,
         tol_percent: None,
@@ -533,6 +563,8 @@ fn read_acceptance(map: &SourceMap, v: &SV<'_>) -> Result<Acceptance, ModelError
             "phase" => a.phase = Some(num(map, x, &w)?),
             "min" => a.min = Some(num(map, x, &w)?),
             "max" => a.max = Some(num(map, x, &w)?),
+            "f_from" => a.f_from = Some(num(map, x, &w)?),
+            "f_to" => a.f_to = Some(num(map, x, &w)?),
             "target" => a.target = Some(num(map, x, &w)?),
             "tol" => a.tol = Some(num(map, x, &w)?),
             "tol_percent" => a.tol_percent = Some(num(map, x, &w)?),
@@ -543,7 +575,7 @@ fn read_acceptance(map: &SourceMap, v: &SV<'_>) -> Result<Acceptance, ModelError
                     k.span().start,
                     other,
                     "[[acceptance]]",
-                    "metric, signal, reference, t_from, t_to, scale, phase, min, max, target, tol, tol_percent, label",
+                    "metric, signal, reference, t_from, t_to, scale, phase, min, max, f_from, f_to, target, tol, tol_percent, label",
                 ))
             }
         }

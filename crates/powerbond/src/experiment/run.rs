@@ -126,6 +126,11 @@ pub fn run_controlled(
     control: &RunControl<'_>,
 ) -> Result<ExperimentResult, ModelError> {
     let progress = control.progress;
+    match &ex.kind {
+        Kind::Band(b) => return super::band::run(ex, b, source, extra_set),
+        Kind::Ilc(s) => return super::ilc::run(ex, s, source, extra_set),
+        _ => {}
+    }
     let start = std::time::Instant::now();
     let (text, name) = source.model_text(&ex.model)?;
     let mut spec = crate::model::read_model_str(&name, &text)?;
@@ -139,7 +144,7 @@ pub fn run_controlled(
             v.extend(rates.iter().cloned());
             v
         }
-        Kind::Time => Vec::new(),
+        Kind::Time | Kind::Band(_) | Kind::Ilc(_) => Vec::new(),
     };
     let sys = compile(
         &model,
@@ -185,6 +190,7 @@ pub fn run_controlled(
         verify: None,
         error: None,
         seconds: 0.0,
+        tables: Vec::new(),
     };
     match &ex.kind {
         Kind::Time => {
@@ -263,6 +269,7 @@ pub fn run_controlled(
                 Err(e) => result.error = Some(e.to_string()),
             }
         }
+        Kind::Band(_) | Kind::Ilc(_) => {}
     }
     result.seconds = start.elapsed().as_secs_f64();
     Ok(result)
