@@ -421,7 +421,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             let model = load(&file)?;
             let sys = compile_model(&model, false)?;
             let mut o = std::io::stdout().lock();
-            write!(o, "{}", term(&causality_text(&sys, steps)))?;
+            write!(o, "{}", term(&sys.report.text(steps)))?;
         }
         Command::Equations { file, latex } => {
             let model = load(&file)?;
@@ -592,77 +592,6 @@ fn components_help(name: &str) -> Result<String, Failure> {
         );
     }
     Ok(s)
-}
-
-/// The causality report as text.
-fn causality_text(sys: &System, steps: bool) -> String {
-    let r = &sys.report;
-    let mut s = String::new();
-    let w1 = r
-        .strokes
-        .iter()
-        .map(|x| x.bond.len())
-        .max()
-        .unwrap_or(4)
-        .max(4);
-    let w2 = r
-        .strokes
-        .iter()
-        .map(|x| x.from.len() + x.to.len() + 4)
-        .max()
-        .unwrap_or(4)
-        .max(4);
-    s.push_str(&format!(
-        "{:w1$}  {:w2$}  {}\n",
-        "bond", "power", "causal stroke at (effort set by)"
-    ));
-    for x in &r.strokes {
-        s.push_str(&format!(
-            "{:w1$}  {:w2$}  {} (effort from {})\n",
-            x.bond,
-            format!("{} -> {}", x.from, x.to),
-            x.stroke_at,
-            x.effort_by
-        ));
-    }
-    s.push('\n');
-    s.push_str(&format!("integral causality: {}\n", list(&r.integral)));
-    s.push_str(&format!("derivative causality: {}\n", list(&r.derivative)));
-    s.push_str(&format!("R with a free choice: {}\n", list(&r.arbitrary)));
-    let loops: Vec<String> = r
-        .loops
-        .iter()
-        .map(|l| {
-            format!(
-                "{} [{}; unknowns {}]",
-                l.elements.join(", "),
-                if l.derivative {
-                    "derivative causality, eliminated"
-                } else if l.newton {
-                    "nonlinear algebraic loop, solved by Newton"
-                } else {
-                    "algebraic loop, solved exactly"
-                },
-                l.unknowns.join(", ")
-            )
-        })
-        .collect();
-    s.push_str(&format!("loops: {}\n", list(&loops)));
-    if steps {
-        s.push_str("\nprocedure:\n");
-        for st in &r.steps {
-            s.push_str(&format!("  {st}\n"));
-        }
-    }
-    s
-}
-
-fn list(v: &[String]) -> String {
-    if v.is_empty() {
-        "none".into()
-    } else {
-        v.join(", ")
-    }
 }
 
 fn parse_set(s: &str) -> Result<(String, String), Failure> {

@@ -122,61 +122,6 @@ fn list(v: &[String]) -> String {
     }
 }
 
-/// The causality report as `powerbond causality` prints it.
-fn causality_text(r: &powerbond::compile::CausalReport) -> String {
-    let w1 = r
-        .strokes
-        .iter()
-        .map(|x| x.bond.len())
-        .max()
-        .unwrap_or(4)
-        .max(4);
-    let w2 = r
-        .strokes
-        .iter()
-        .map(|x| x.from.len() + x.to.len() + 4)
-        .max()
-        .unwrap_or(4)
-        .max(4);
-    let mut s = format!(
-        "{:w1$}  {:w2$}  {}\n",
-        "bond", "power", "causal stroke at (effort set by)"
-    );
-    for x in &r.strokes {
-        s.push_str(&format!(
-            "{:w1$}  {:w2$}  {} (effort from {})\n",
-            x.bond,
-            format!("{} -> {}", x.from, x.to),
-            x.stroke_at,
-            x.effort_by
-        ));
-    }
-    s.push('\n');
-    s.push_str(&format!("integral causality: {}\n", list(&r.integral)));
-    s.push_str(&format!("derivative causality: {}\n", list(&r.derivative)));
-    s.push_str(&format!("R with a free choice: {}\n", list(&r.arbitrary)));
-    let loops: Vec<String> = r
-        .loops
-        .iter()
-        .map(|l| {
-            format!(
-                "{} [{}; unknowns {}]",
-                l.elements.join(", "),
-                if l.derivative {
-                    "derivative causality, eliminated"
-                } else if l.newton {
-                    "nonlinear algebraic loop, solved by Newton"
-                } else {
-                    "algebraic loop, solved exactly"
-                },
-                l.unknowns.join(", ")
-            )
-        })
-        .collect();
-    s.push_str(&format!("loops: {}\n", list(&loops)));
-    s
-}
-
 /// A validated model: read from a file or a text, its causality assigned and its state
 /// equations derived (so a model that loads also compiles).
 #[pyclass(frozen, module = "powerbond")]
@@ -429,7 +374,7 @@ impl Model {
                 arbitrary: r.arbitrary.clone(),
                 loops,
                 steps: r.steps.clone(),
-                text: causality_text(r),
+                text: r.text(false),
             })
         })
     }
