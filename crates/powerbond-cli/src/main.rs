@@ -669,29 +669,48 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
     let mut opts =
         powerbond::experiment::solver_options(&model, &sys, &overrides).map_err(failure)?;
     opts.cancel = Some(signals::cancel_flag());
-    powerbond::sim::limits::check_result_size(&sys, &opts)
-        .map_err(|m| bad_input(anyhow::anyhow!("{}: {m}", a.file.display())))?;
+    // Into a file without a plot or a verification, the rows go to the file as they are
+    // computed (memory independent of their number); else the result is kept.
+    let streamed = match (&a.out, &a.plot, &verify) {
+        (Some(p), None, None) => Some(p),
+        _ => None,
+    };
+    if streamed.is_none() {
+        powerbond::sim::limits::check_result_size(&sys, &opts)
+            .map_err(|m| bad_input(anyhow::anyhow!("{}: {m}", a.file.display())))?;
+    }
     // the wall-clock limit counts reading and compiling the model too
     opts.wall_clock_limit =
         powerbond::experiment::remaining_wall_clock(opts.wall_clock_limit, started.elapsed())
             .map_err(failed)?;
-    let result = progress::simulate(&sys, &opts, &model.name, a.quiet);
-    // Write what was computed, even after a failure.
-    match &a.out {
-        Some(p) => output::save_csv(&result, p)?,
-        None => result.write_csv(&mut std::io::stdout().lock())?,
-    }
+    let (mut solution, kept) = match streamed {
+        Some(p) => {
+            let s = output::stream_csv(p, &sys, |sink| {
+                progress::simulate_streaming(&sys, &opts, &model.name, a.quiet, sink)
+            })?;
+            (s.result, s.last_t)
+        }
+        None => {
+            let result = progress::simulate(&sys, &opts, &model.name, a.quiet);
+            // Write what was computed, even after a failure.
+            match &a.out {
+                Some(p) => output::save_csv(&result, p)?,
+                None => result.write_csv(&mut std::io::stdout().lock())?,
+            }
+            let kept = result.t.last().copied();
+            (result, kept)
+        }
+    };
     if !a.quiet {
-        for (n, u) in result.names.iter().zip(&result.units) {
+        for (n, u) in solution.names.iter().zip(&solution.units) {
             if u.is_unknown() {
                 eprintln!("note: the unit of output '{}' is not known (no unit in the CSV header; docs/plotting.md)", tname(n));
             }
         }
     }
     if let (Some(p), Some(f)) = (&a.plot, plot_format) {
-        quick_plot::simulation(&result, &model.name, p, f)?;
+        quick_plot::simulation(&solution, &model.name, p, f)?;
     }
-    let mut solution = result;
     if let Some(v) = &verify {
         if let Ok(report) = powerbond::verify::annotate(&sys, &opts, &mut solution, v) {
             if !a.quiet {
@@ -719,7 +738,7 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         {
             *limit = w;
         }
-        let kept = solution.t.last().copied().unwrap_or(opts.t0);
+        let kept = kept.unwrap_or(opts.t0);
         if let powerbond::solve::SolveError::Interrupted { .. } = e {
             return Err(interrupted(anyhow::anyhow!(
                 "simulation of {} {e} by {}; the output up to t = {kept} s was written",

@@ -94,6 +94,23 @@ pub fn simulate(sys: &System, opts: &SolverOptions, label: &str, quiet: bool) ->
     res
 }
 
+/// [`simulate`], the rows handed to `sink` as they are computed (see
+/// [`powerbond::sim::simulate_streaming`]).
+pub fn simulate_streaming(
+    sys: &System,
+    opts: &SolverOptions,
+    label: &str,
+    quiet: bool,
+    sink: &mut dyn powerbond::sim::RowSink,
+) -> powerbond::sim::Streamed {
+    let pb = sim_bar(label, quiet);
+    let show = |p: Progress| pb.show(p);
+    let hook: Option<&dyn Fn(Progress)> = if pb.is_hidden() { None } else { Some(&show) };
+    let res = powerbond::sim::simulate_streaming(sys, sys.x0(), opts, hook, sink);
+    pb.finish();
+    res
+}
+
 /// Run an experiment with a bar of the simulated time, stopped by SIGINT/SIGTERM (see
 /// [`powerbond::experiment::run_controlled`]).
 pub fn run_experiment(

@@ -251,8 +251,7 @@ fn write_outputs(res: &ExperimentResult, opts: &RunOptions) -> Result<(), Failur
     for tab in &res.tables {
         let stem = format!("{name}-{}", tab.suffix);
         let path = opts.out.join(format!("{stem}.csv"));
-        std::fs::write(&path, tab.to_csv())
-            .with_context(|| format!("writing {}", path.display()))?;
+        crate::output::save(&path, tab.to_csv().as_bytes())?;
         if opts.plots && !tab.rows.is_empty() {
             draw(&plot::table_figure(tab), &opts.out, &stem)?;
         }

@@ -441,7 +441,8 @@ fn a_result_too_large_for_memory_and_a_huge_sample_are_refused_at_once() {
     let dir = temp_dir("memory");
     let model = example("examples/verification/rc_discharge.toml");
     let out = dir.join("r.csv");
-    // 2e7 instants of 1 state and 3 outputs: 2.4 GB
+    // 2e7 instants of 1 state and 3 outputs: 2.4 GB, kept in memory for the plot (into a
+    // file alone the rows are streamed, tests/streaming_cli.rs)
     let o = run_within(
         &[
             "simulate",
@@ -452,6 +453,8 @@ fn a_result_too_large_for_memory_and_a_huge_sample_are_refused_at_once() {
             "2",
             "-o",
             p(&out),
+            "--plot",
+            p(&dir.join("r.png")),
         ],
         10,
     );

@@ -13,16 +13,18 @@ use crate::solve::SolveError;
 use crate::sweep::SweepError;
 
 /// Any error of the library's stages.
-#[derive(Debug, thiserror::Error)]
+///
+/// Every message is whole in its `Display` (`{}`): an error that puts its cause into the
+/// message (a compile error with its place, an I/O error after the path) does not give
+/// that cause again as its [`source`](std::error::Error::source), so a chain printer
+/// (`{:#}` of `anyhow`) prints it once. The wrapped stage errors are transparent: their
+/// message and source are the error's.
+#[derive(Debug)]
 pub enum Error {
     /// Reading or validating a model or an experiment file (with its place).
-    #[error(transparent)]
-    Model(#[from] ModelError),
+    Model(ModelError),
     /// Deriving the equations failed; `loc` is the declaration of the element or signal
     /// block the error is about (the model's file when none is named).
-    /// (The message includes the compile error's, so it is not also given as the
-    /// [`source`](std::error::Error::source): a chain printer would repeat it.)
-    #[error("{loc}: {error}")]
     Compile {
         /// Where.
         loc: Loc,
@@ -30,28 +32,80 @@ pub enum Error {
         error: Box<CompileError>,
     },
     /// Solver options that cannot run (an end time before the start, a zero interval, ...).
-    #[error(transparent)]
-    Options(#[from] OptionsError),
+    Options(OptionsError),
     /// The integration failed (the time and the reason).
-    #[error(transparent)]
-    Solve(#[from] SolveError),
+    Solve(SolveError),
     /// A linearisation, operating point, frequency response or metric failed, or was asked
     /// for something the model does not have.
-    #[error(transparent)]
-    Analysis(#[from] AnalysisError),
+    Analysis(AnalysisError),
     /// A sweep that cannot be planned, run or merged.
-    #[error(transparent)]
-    Sweep(#[from] crate::sweep::SweepError),
-    /// Reading or writing a file.
-    #[error("{path}: {source}")]
+    Sweep(crate::sweep::SweepError),
+    /// Reading or writing a file: the message is `PATH: CAUSE`.
     Io {
         /// The file.
         path: String,
-        /// What went wrong.
-        #[source]
+        /// What went wrong (part of the message, not also the error's source).
         source: std::io::Error,
     },
 }
+
+impl std::fmt::Display for Error {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Error::Model(e) => e.fmt(f),
+            Error::Compile { loc, error } => write!(f, "{loc}: {error}"),
+            Error::Options(e) => e.fmt(f),
+            Error::Solve(e) => e.fmt(f),
+            Error::Analysis(e) => e.fmt(f),
+            Error::Sweep(e) => e.fmt(f),
+            Error::Io { path, source } => write!(f, "{path}: {source}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Error::Model(e) => e.source(),
+            Error::Options(e) => e.source(),
+            Error::Solve(e) => e.source(),
+            Error::Analysis(e) => e.source(),
+            Error::Sweep(e) => e.source(),
+            // the cause is in the message
+            Error::Compile { .. } | Error::Io { .. } => None,
+        }
+    }
+}
+
+/// An error and its chain of sources, `message: source: source ...`, as a chain printer
+/// (`anyhow`'s `{:#}`) shows it.
+pub fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut next = e.source();
+    while let Some(c) = next {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        next = c.source();
+    }
+    s
+}
+
+macro_rules! from_stage {
+    ($($variant:ident($ty:ty)),*) => {$(
+        impl From<$ty> for Error {
+            fn from(e: $ty) -> Error {
+                Error::$variant(e)
+            }
+        }
+    )*};
+}
+from_stage!(
+    Model(ModelError),
+    Options(OptionsError),
+    Solve(SolveError),
+    Analysis(AnalysisError),
+    Sweep(crate::sweep::SweepError)
+);
 
 /// What kind of failure an [`Error`] is, for a front-end's reaction (the CLI's exit code).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -76,6 +130,7 @@ impl Error {
             },
             Error::Options(_) => Class::BadInput,
             Error::Solve(SolveError::InvalidOptions(_)) => Class::BadInput,
+            Error::Solve(SolveError::Output { .. }) => Class::Io,
             Error::Solve(_) => Class::Failed,
             Error::Analysis(e) => analysis_class(e),
             Error::Sweep(e) => match e {
@@ -148,4 +203,39 @@ pub fn compile_placed(
     opts: &crate::compile::CompileOptions,
 ) -> Result<crate::compile::System, Error> {
     crate::compile::compile(model, opts).map_err(|e| Error::compile(model, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The operating system's text for "file not found".
+    fn not_found() -> String {
+        std::fs::File::open("/no-such-folder/no-such-file")
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn an_io_cause_is_printed_once_in_the_chain() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("missing.toml");
+        // the library's error
+        let e = Error::Io {
+            path: missing.display().to_string(),
+            source: std::fs::File::open(&missing).unwrap_err(),
+        };
+        let c = chain(&e);
+        assert_eq!(c.matches(&not_found()).count(), 1, "{c}");
+        assert!(c.starts_with(&missing.display().to_string()), "{c}");
+        // reading an input
+        let e = crate::io::read_bounded(&missing, 1 << 20).unwrap_err();
+        let c = chain(&e);
+        assert_eq!(c.matches(&not_found()).count(), 1, "{c}");
+        // a model file that is not there, through the facade
+        let e = Error::from(crate::model::load(&missing).unwrap_err());
+        let c = chain(&e);
+        assert_eq!(c.matches(&not_found()).count(), 1, "{c}");
+        assert!(c.contains("missing.toml"), "{c}");
+    }
 }

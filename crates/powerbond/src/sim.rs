@@ -6,13 +6,16 @@ pub mod csv;
 pub use crate::compile::output_units;
 
 pub use crate::compile::Unit;
-pub use csv::{read_csv, CsvError, CsvTable};
+pub use csv::{read_csv, CsvError, CsvSink, CsvTable};
 
 pub mod limits;
 pub mod monitor;
 
 use crate::compile::System;
-use crate::solve::{solve, AutoChoice, Method, OdeSystem, SolveError, SolverOptions, SolverStats};
+use crate::solve::{
+    solve, solve_into, AutoChoice, Method, OdeSystem, OutputSink, SolveError, SolverOptions,
+    SolverStats,
+};
 use std::io::Write;
 
 impl OdeSystem for System {
@@ -247,6 +250,126 @@ pub fn simulate_with_progress(
     res
 }
 
+/// Where the rows of a streamed run go (see [`simulate_streaming`]): a CSV writer
+/// ([`csv::CsvSink`]), an accumulator, a network stream.
+pub trait RowSink {
+    /// One output instant, in time order: the time (s), the state there and the outputs
+    /// (in the order of [`System::output_names`]). An error stops the run
+    /// ([`SolveError::Output`]); the rows before it were delivered.
+    fn row(&mut self, t: f64, states: &[f64], outputs: &[f64]) -> std::io::Result<()>;
+}
+
+/// What a streamed run returns besides the rows it delivered to its sink.
+#[derive(Debug)]
+pub struct Streamed {
+    /// The run's result without its trajectory: `t`, `rows` and `states` are empty; the
+    /// names, units, statistics, error, warnings (gathered as the rows went by, the same
+    /// as [`simulate`]'s) and method are filled.
+    pub result: SimResult,
+    /// Rows delivered to the sink.
+    pub rows: usize,
+    /// Time of the last row delivered (s).
+    pub last_t: Option<f64>,
+    /// The sink's error that stopped the run, if one did (`result.error` is then
+    /// [`SolveError::Output`]).
+    pub sink_error: Option<std::io::Error>,
+}
+
+/// The solver's sink of a streamed run: the outputs of each point, the monitors, then
+/// the row sink.
+struct Rows<'a, 'r> {
+    sys: &'a System,
+    out: Vec<f64>,
+    acc: monitor::Accumulator<'a>,
+    sink: &'r mut dyn RowSink,
+    rows: usize,
+    last_t: Option<f64>,
+    error: Option<std::io::Error>,
+}
+
+impl OutputSink for Rows<'_, '_> {
+    fn point(&mut self, t: f64, x: &[f64]) -> Result<(), String> {
+        self.sys.outputs(t, x, &mut self.out);
+        self.acc.push(t, x, &self.out);
+        match self.sink.row(t, x, &self.out) {
+            Ok(()) => {
+                self.rows += 1;
+                self.last_t = Some(t);
+                Ok(())
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                self.error = Some(e);
+                Err(msg)
+            }
+        }
+    }
+}
+
+/// Simulate `sys` from the state `x0`, handing each output instant to `sink` as the
+/// solver reaches it instead of keeping it: the memory does not grow with the number
+/// of output instants (a run of 10^8 rows streams to disk as one of 10 does). The
+/// warnings come from running accumulators and equal [`simulate`]'s; what needs the
+/// whole trajectory (plots, acceptance metrics, `verify`) needs [`simulate`].
+/// `progress`, when given, is called as in [`simulate_with_progress`].
+///
+/// A sink that fails (a full disk) stops the run at that row with
+/// [`SolveError::Output`] in `result.error` and the sink's error in
+/// [`Streamed::sink_error`]; a solver failure or an interruption stops it after the
+/// last complete row, as for [`simulate`].
+pub fn simulate_streaming(
+    sys: &System,
+    x0: &[f64],
+    opts: &SolverOptions,
+    progress: Option<&dyn Fn(Progress)>,
+    sink: &mut dyn RowSink,
+) -> Streamed {
+    let mut rows = Rows {
+        sys,
+        out: vec![0.0; sys.output_names().len()],
+        acc: monitor::Accumulator::new(sys, opts),
+        sink,
+        rows: 0,
+        last_t: None,
+        error: None,
+    };
+    let sol = match progress {
+        Some(hook) => {
+            let watched = Watched {
+                sys,
+                hook,
+                t0: opts.t0,
+                t_end: opts.t_end,
+                calls: std::cell::Cell::new(0),
+                reached: std::cell::Cell::new(f64::NEG_INFINITY),
+            };
+            let sol = solve_into(&watched, x0, opts, &mut rows);
+            hook(Progress {
+                t0: opts.t0,
+                t: rows.last_t.unwrap_or(opts.t0),
+                t_end: opts.t_end,
+            });
+            sol
+        }
+        None => solve_into(sys, x0, opts, &mut rows),
+    };
+    let Rows {
+        acc,
+        rows: n,
+        last_t,
+        error,
+        ..
+    } = rows;
+    let start = (n > 0).then_some((opts.t0, x0));
+    let result = assemble(sys, sol, Vec::new(), acc.finish(), opts, n, start);
+    Streamed {
+        result,
+        rows: n,
+        last_t,
+        sink_error: error,
+    }
+}
+
 /// Outputs and the error of a finished solve.
 fn finish(sys: &System, sol: crate::solve::Solution, opts: &SolverOptions) -> SimResult {
     let mut rows = Vec::with_capacity(sol.t.len());
@@ -255,12 +378,33 @@ fn finish(sys: &System, sol: crate::solve::Solution, opts: &SolverOptions) -> Si
         sys.outputs(*t, x, &mut out);
         rows.push(out.clone());
     }
+    let warnings = monitor::evaluate(sys, &sol.t, &sol.x, &rows, opts);
+    let n = sol.t.len();
+    let first = sol.x.first().cloned();
+    let start = sol.t.first().copied().zip(first);
+    let start = start.as_ref().map(|(t, x)| (*t, x.as_slice()));
+    assemble(sys, sol, rows, warnings, opts, n, start)
+}
+
+/// A result from a solve, its output rows and the monitors' warnings: the loop failure
+/// named, the initial-value and fixed-step warnings added. `n` is the number of output
+/// instants of the run, `start` its first instant and state (none when the run made no
+/// output).
+fn assemble(
+    sys: &System,
+    sol: crate::solve::Solution,
+    rows: Vec<Vec<f64>>,
+    mut warnings: Vec<monitor::Warning>,
+    opts: &SolverOptions,
+    n: usize,
+    start: Option<(f64, &[f64])>,
+) -> SimResult {
     // A nonlinear loop that stopped converging shows as a non-finite state: say so.
     let error = match (sol.error, sys.loop_failure()) {
+        (Some(SolveError::Output { t, msg }), _) => Some(SolveError::Output { t, msg }),
         (Some(_), Some((t, msg))) => Some(SolveError::Integrator { t, msg }),
         (e, _) => e,
     };
-    let mut warnings = monitor::evaluate(sys, &sol.t, &sol.x, &rows, opts);
     // initial values of eliminated storage that the model gives but cannot be used
     for m in sys.initial_mismatches() {
         warnings.push(monitor::Warning {
@@ -269,14 +413,14 @@ fn finish(sys: &System, sol: crate::solve::Solution, opts: &SolverOptions) -> Si
             first_t: opts.t0,
             last_t: opts.t0,
             count: 1,
-            of: sol.t.len(),
+            of: n,
             extreme: m.given,
             limit: m.used,
             symbol: "!=",
         });
     }
     // a fixed step beyond the stability the model's eigenvalues allow
-    if let (Some(&t0), Some(x0)) = (sol.t.first(), sol.x.first()) {
+    if let Some((t0, x0)) = start {
         if let Some((m, r, limit)) =
             crate::solve::stability::fixed_step_check(sys, t0, x0, sol.method)
         {
@@ -286,7 +430,7 @@ fn finish(sys: &System, sol: crate::solve::Solution, opts: &SolverOptions) -> Si
                 first_t: t0,
                 last_t: t0,
                 count: 1,
-                of: sol.t.len(),
+                of: n,
                 extreme: r,
                 limit,
                 symbol: ">",

@@ -86,14 +86,9 @@ impl fmt::Display for ReadError {
     }
 }
 
-impl std::error::Error for ReadError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            ReadError::Io { source, .. } => Some(source),
-            _ => None,
-        }
-    }
-}
+/// The I/O error of [`ReadError::Io`] is part of the message, so it is not also given as
+/// the source (a chain printer would repeat it).
+impl std::error::Error for ReadError {}
 
 /// What a file type is, for messages; `None` for a regular file.
 fn not_regular(ft: std::fs::FileType) -> Option<&'static str> {

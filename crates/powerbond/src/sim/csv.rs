@@ -14,7 +14,6 @@
 //! (`time,x,p_A,...`); the time column is in s in both.
 
 use std::fmt;
-use std::fmt::Write as _;
 
 /// A result table read from CSV: the time column first, then the outputs.
 #[derive(Clone, Debug, PartialEq)]
@@ -75,8 +74,9 @@ impl std::error::Error for CsvError {}
 
 /// Write a result table: the header `time [s],NAME [UNIT],...` (names quoted where
 /// they must be, see [`crate::io::csv_field`]), then one row per instant, each value in
-/// the shortest form that reads back to the same `f64`. The rows go out through a
-/// buffer of 64 KiB as they are formatted (the table is never built as one string).
+/// the shortest form that reads back to the same `f64` ([`push_number`]). The rows go
+/// out through a buffer of 64 KiB as they are formatted (the table is never built as
+/// one string).
 pub fn write_table(
     w: &mut dyn std::io::Write,
     names: &[String],
@@ -84,28 +84,73 @@ pub fn write_table(
     t: &[f64],
     rows: &[Vec<f64>],
 ) -> std::io::Result<()> {
-    use std::io::Write as _;
-    let mut b = std::io::BufWriter::with_capacity(1 << 16, w);
-    let mut line = String::with_capacity(64 * (names.len() + 1));
-    line.push_str(&header_field("time", "s"));
-    for (k, n) in names.iter().enumerate() {
-        line.push(',');
-        let unit = units.get(k).copied().unwrap_or("");
-        line.push_str(&crate::io::csv_field(&header_field(n, unit)));
-    }
-    line.push('\n');
-    b.write_all(line.as_bytes())?;
+    let b = std::io::BufWriter::with_capacity(1 << 16, w);
+    let mut sink = CsvSink::new(b, names, units)?;
     for (t, row) in t.iter().zip(rows) {
-        line.clear();
-        // `write!` into the buffer formats in place (no String per value)
-        let _ = write!(line, "{t}");
-        for v in row {
-            let _ = write!(line, ",{v}");
+        sink.write_row(*t, row)?;
+    }
+    sink.into_inner()?;
+    Ok(())
+}
+
+/// A result table written row by row as a run produces it (a
+/// [`RowSink`](super::RowSink) for [`simulate_streaming`](super::simulate_streaming)):
+/// the header when created, then each row in the format of [`write_table`]. The writer
+/// should be buffered (an [`AtomicFile`](crate::io::AtomicFile) is).
+pub struct CsvSink<W: std::io::Write> {
+    w: W,
+    line: String,
+}
+
+impl<W: std::io::Write> CsvSink<W> {
+    /// Write the header `time [s],NAME [UNIT],...` into `w`.
+    pub fn new(mut w: W, names: &[String], units: &[&str]) -> std::io::Result<CsvSink<W>> {
+        let mut line = String::with_capacity(64 * (names.len() + 1));
+        line.push_str(&header_field("time", "s"));
+        for (k, n) in names.iter().enumerate() {
+            line.push(',');
+            let unit = units.get(k).copied().unwrap_or("");
+            line.push_str(&crate::io::csv_field(&header_field(n, unit)));
         }
         line.push('\n');
-        b.write_all(line.as_bytes())?;
+        w.write_all(line.as_bytes())?;
+        Ok(CsvSink { w, line })
     }
-    b.flush()
+
+    /// Write one row: the time (s), then the values.
+    pub fn write_row(&mut self, t: f64, values: &[f64]) -> std::io::Result<()> {
+        self.line.clear();
+        push_number(&mut self.line, t);
+        for v in values {
+            self.line.push(',');
+            push_number(&mut self.line, *v);
+        }
+        self.line.push('\n');
+        self.w.write_all(self.line.as_bytes())
+    }
+
+    /// Flush and give the writer back.
+    pub fn into_inner(mut self) -> std::io::Result<W> {
+        self.w.flush()?;
+        Ok(self.w)
+    }
+}
+
+impl<W: std::io::Write> super::RowSink for CsvSink<W> {
+    fn row(&mut self, t: f64, _states: &[f64], outputs: &[f64]) -> std::io::Result<()> {
+        self.write_row(t, outputs)
+    }
+}
+
+/// Append `v` in the shortest form that reads back to the same `f64` (zmij's
+/// Schubfach-based formatter: `0.15`, `7092715.231788081`, `2.0734219883943246e-5`,
+/// `1e300`), with an integral value written without `.0` (`0`, `1`, `-0`, as Rust's
+/// `Display` writes it) and `NaN`, `inf`, `-inf` for the non-finite values. Every form
+/// parses back (Rust's `str::parse`, Python's `float`, spreadsheets) to the exact bits.
+pub fn push_number(line: &mut String, v: f64) {
+    let mut b = zmij::Buffer::new();
+    let s = b.format(v);
+    line.push_str(s.strip_suffix(".0").unwrap_or(s));
 }
 
 /// A header field: `name [unit]`, or the bare `name` for an empty unit.

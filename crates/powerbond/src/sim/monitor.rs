@@ -77,29 +77,77 @@ pub fn evaluate(
     rows: &[Vec<f64>],
     opts: &SolverOptions,
 ) -> Vec<Warning> {
-    let mons = sys.monitors();
-    let mut found: Vec<Option<Warning>> = vec![None; mons.len()];
-    let mut buf = vec![0.0; 2 * mons.len()];
-    if !mons.is_empty() {
-        for (tk, xk) in t.iter().zip(x) {
-            sys.monitor_values(*tk, xk, &mut buf);
+    let mut acc = Accumulator::new(sys, opts);
+    for ((tk, xk), r) in t.iter().zip(x).zip(rows) {
+        acc.push(*tk, xk, r);
+    }
+    acc.finish()
+}
+
+/// The warnings of a run gathered one output instant at a time, for a result that is
+/// streamed rather than kept: [`evaluate`] is this over a kept result, and gives the same
+/// warnings.
+pub struct Accumulator<'a> {
+    sys: &'a System,
+    found: Vec<Option<Warning>>,
+    buf: Vec<f64>,
+    /// Output instants seen.
+    n: usize,
+    energy: Option<EnergyAcc<'a>>,
+}
+
+/// The running state of the energy balance check.
+struct EnergyAcc<'a> {
+    ec: &'a EnergyColumns,
+    tol: f64,
+    e0: Option<f64>,
+    scale: f64,
+    w: Option<Warning>,
+}
+
+impl<'a> Accumulator<'a> {
+    /// Nothing seen yet; the energy balance tolerance comes from `opts.rtol`.
+    pub fn new(sys: &'a System, opts: &SolverOptions) -> Accumulator<'a> {
+        let n_mon = sys.monitors().len();
+        Accumulator {
+            sys,
+            found: vec![None; n_mon],
+            buf: vec![0.0; 2 * n_mon],
+            n: 0,
+            energy: sys.energy.as_ref().map(|ec| EnergyAcc {
+                ec,
+                tol: energy_tolerance(opts.rtol),
+                e0: None,
+                scale: 0.0,
+                w: None,
+            }),
+        }
+    }
+
+    /// One output instant: time `t` (s), state `x`, outputs `row`.
+    pub fn push(&mut self, t: f64, x: &[f64], row: &[f64]) {
+        self.n += 1;
+        let sys = self.sys;
+        let mons = sys.monitors();
+        if !mons.is_empty() {
+            sys.monitor_values(t, x, &mut self.buf);
             for (i, m) in mons.iter().enumerate() {
-                let (v, lim) = (buf[2 * i], buf[2 * i + 1]);
+                let (v, lim) = (self.buf[2 * i], self.buf[2 * i + 1]);
                 if !m.kind.holds(v, lim) {
                     continue;
                 }
-                let w = found[i].get_or_insert_with(|| Warning {
+                let w = self.found[i].get_or_insert_with(|| Warning {
                     name: m.name.clone(),
                     message: m.message.clone(),
-                    first_t: *tk,
-                    last_t: *tk,
+                    first_t: t,
+                    last_t: t,
                     count: 0,
-                    of: t.len(),
+                    of: 0,
                     extreme: v,
                     limit: lim,
                     symbol: m.kind.symbol(),
                 });
-                w.last_t = *tk;
+                w.last_t = t;
                 w.count += 1;
                 // "more extreme": further past the limit.
                 if (v - lim).abs() > (w.extreme - w.limit).abs() {
@@ -108,54 +156,61 @@ pub fn evaluate(
                 }
             }
         }
+        if let Some(e) = &mut self.energy {
+            e.push(t, row);
+        }
     }
-    let mut out: Vec<Warning> = found.into_iter().flatten().collect();
-    if let Some(ec) = &sys.energy {
-        out.extend(energy_warning(t, rows, ec, opts.rtol));
+
+    /// The warnings, each with the number of output instants seen.
+    pub fn finish(self) -> Vec<Warning> {
+        let n = self.n;
+        let mut out: Vec<Warning> = self.found.into_iter().flatten().collect();
+        out.extend(self.energy.and_then(|e| e.w));
+        for w in &mut out {
+            w.of = n;
+        }
+        out
     }
-    out
 }
 
-fn energy_warning(t: &[f64], rows: &[Vec<f64>], ec: &EnergyColumns, rtol: f64) -> Option<Warning> {
-    let tol = energy_tolerance(rtol);
-    let e0 = rows.first().map(|r| r[ec.stored])?;
-    let mut scale: f64 = 0.0;
-    let mut w: Option<Warning> = None;
-    for (tk, r) in t.iter().zip(rows) {
+impl EnergyAcc<'_> {
+    fn push(&mut self, tk: f64, r: &[f64]) {
+        let ec = self.ec;
+        let e0 = *self.e0.get_or_insert(r[ec.stored]);
         let s = r[ec.stored]
             .abs()
             .max((r[ec.stored] - e0).abs())
             .max(r[ec.e_in].abs())
             .max(r[ec.e_diss].abs());
         if s.is_finite() {
-            scale = scale.max(s);
+            self.scale = self.scale.max(s);
         }
         let res = r[ec.residual].abs();
-        let lim = tol * scale + 1e-12;
+        let lim = self.tol * self.scale + 1e-12;
         if res.is_nan() || res <= lim {
-            continue;
+            return;
         }
-        let w = w.get_or_insert_with(|| Warning {
+        let tol = self.tol;
+        let w = self.w.get_or_insert_with(|| Warning {
             name: "energy_balance".into(),
             message: format!(
                 "the energy balance residual E_stored - E_stored(0) - E_in + E_diss exceeds {tol:e} of the energy turned over: the solution is not accurate (tighten rtol/atol or shorten the fixed step)"
             ),
-            first_t: *tk,
-            last_t: *tk,
+            first_t: tk,
+            last_t: tk,
             count: 0,
-            of: t.len(),
+            of: 0,
             extreme: res,
             limit: lim,
             symbol: ">",
         });
-        w.last_t = *tk;
+        w.last_t = tk;
         w.count += 1;
         if res > w.extreme {
             w.extreme = res;
             w.limit = lim;
         }
     }
-    w
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use super::counted::Counted;
 use super::{
-    ds, fixed, Method, OdeSystem, Solution, SolveError, SolverOptions, MAX_EVENT_BURST,
+    ds, fixed, Method, OdeSystem, OutputSink, Solution, SolveError, SolverOptions, MAX_EVENT_BURST,
     STALL_FRACTION, STALL_STEPS,
 };
 
@@ -38,8 +38,12 @@ pub(crate) enum SegEnd {
 }
 
 /// Everything that survives a restart.
-pub(crate) struct Ctx<'c, 's> {
+pub(crate) struct Ctx<'c, 's, 'o> {
     pub c: &'c Counted<'s>,
+    /// Where the output points go instead of [`Solution::t`]/[`Solution::x`], if anywhere.
+    sink: Option<&'o mut dyn OutputSink>,
+    /// Scratch for an interpolated output point.
+    x_out: Vec<f64>,
     pub opts: &'c SolverOptions,
     pub t: f64,
     pub x: Vec<f64>,
@@ -79,6 +83,7 @@ pub(crate) fn run(
     opts: &SolverOptions,
     method: Method,
     sol: &mut Solution,
+    sink: Option<&mut dyn OutputSink>,
 ) {
     let c = Counted::new(sys, pattern);
     let n = c.n;
@@ -97,6 +102,8 @@ pub(crate) fn run(
     time_events.dedup();
     let mut ctx = Ctx {
         c: &c,
+        sink,
+        x_out: vec![0.0; n],
         opts,
         t: opts.t0,
         x: x0.to_vec(),
@@ -124,8 +131,10 @@ pub(crate) fn run(
         crossings: Vec::with_capacity(nr),
     };
     // output at t0
-    sol.t.push(opts.t0);
-    sol.x.push(x0.to_vec());
+    if let Err(e) = record(&mut ctx.sink, sol, opts.t0, x0) {
+        sol.error = Some(e);
+        return;
+    }
     ctx.k_next = 1;
     if nr > 0 {
         sys.roots(opts.t0, x0, &mut ctx.g_prev);
@@ -185,7 +194,24 @@ fn explain(
     }
 }
 
-impl Ctx<'_, '_> {
+/// Keep one output point in `sol`, or hand it to the sink.
+fn record(
+    sink: &mut Option<&mut dyn OutputSink>,
+    sol: &mut Solution,
+    t: f64,
+    x: &[f64],
+) -> Result<(), SolveError> {
+    match sink {
+        Some(s) => s.point(t, x).map_err(|msg| SolveError::Output { t, msg }),
+        None => {
+            sol.t.push(t);
+            sol.x.push(x.to_vec());
+            Ok(())
+        }
+    }
+}
+
+impl Ctx<'_, '_, '_> {
     fn band(&self, i: usize) -> f64 {
         1e-8 * self.gmax[i].max(1e-6)
     }
@@ -220,13 +246,11 @@ impl Ctx<'_, '_> {
                 break;
             }
             if to == t_hi {
-                sol.x.push(x_hi.to_vec());
+                record(&mut self.sink, sol, to, x_hi)?;
             } else {
-                let mut v = vec![0.0; x_hi.len()];
-                st.interpolate(to, &mut v)?;
-                sol.x.push(v);
+                st.interpolate(to, &mut self.x_out)?;
+                record(&mut self.sink, sol, to, &self.x_out)?;
             }
-            sol.t.push(to);
             self.k_next += 1;
         }
         Ok(())

@@ -26,7 +26,7 @@ use super::sparse_lu::PlainSparseLu;
 use super::{Method, Solution, SolveError};
 
 pub(crate) fn segment(
-    ctx: &mut Ctx<'_, '_>,
+    ctx: &mut Ctx<'_, '_, '_>,
     sol: &mut Solution,
     method: Method,
 ) -> Result<SegEnd, SolveError> {
@@ -58,7 +58,7 @@ pub(crate) fn segment(
 macro_rules! typed_segment {
     ($name:ident, $m:ty, $ls:ty) => {
         fn $name(
-            ctx: &mut Ctx<'_, '_>,
+            ctx: &mut Ctx<'_, '_, '_>,
             sol: &mut Solution,
             method: Method,
         ) -> Result<SegEnd, SolveError> {
@@ -128,7 +128,7 @@ macro_rules! typed_segment {
 typed_segment!(segment_dense, NalgebraMat<f64>, NalgebraLU<f64>);
 typed_segment!(segment_sparse, FaerSparseMat<f64>, PlainSparseLu);
 
-fn map_err(ctx: &Ctx<'_, '_>, e: DiffsolError, t: f64, h: f64) -> SolveError {
+fn map_err(ctx: &Ctx<'_, '_, '_>, e: DiffsolError, t: f64, h: f64) -> SolveError {
     if let Some(nf) = ctx.nonfinite_cause() {
         return nf;
     }

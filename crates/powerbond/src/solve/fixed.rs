@@ -16,7 +16,7 @@ use super::driver::{Ctx, SegEnd, Stepper};
 use super::{FixedScheme, Solution, SolveError};
 
 pub(crate) fn segment(
-    ctx: &mut Ctx<'_, '_>,
+    ctx: &mut Ctx<'_, '_, '_>,
     sol: &mut Solution,
     scheme: FixedScheme,
     h: f64,

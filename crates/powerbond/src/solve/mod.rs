@@ -328,6 +328,14 @@ pub struct Solution {
     pub auto: Option<AutoChoice>,
 }
 
+/// Where the output points of a solve go when they are not kept in the [`Solution`]
+/// (see [`solve_into`]): a writer that streams them to disk, an accumulator.
+pub trait OutputSink {
+    /// One output point, in time order: the time (s) and the state there. An `Err`
+    /// (its message) stops the solve with [`SolveError::Output`] at `t`.
+    fn point(&mut self, t: f64, x: &[f64]) -> Result<(), String>;
+}
+
 /// Why a solve stopped early. Each names the time and the reason.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolveError {
@@ -427,6 +435,15 @@ pub enum SolveError {
     /// Options or initial state rejected before integrating.
     #[error("invalid solver options: {0}")]
     InvalidOptions(String),
+    /// The [`OutputSink`] of [`solve_into`] refused an output point (writing a row to
+    /// disk failed); the points before it were delivered.
+    #[error("the output at t = {} s could not be written: {msg}", fmt_time(*t))]
+    Output {
+        /// Time of the refused point (s).
+        t: f64,
+        /// The sink's message.
+        msg: String,
+    },
     /// Any other failure reported by the integrator library.
     #[error("integrator failure at t = {} s: {msg}", fmt_time(*t))]
     Integrator {
@@ -626,6 +643,28 @@ pub fn choose_auto(sys: &dyn OdeSystem, x0: &[f64], opts: &SolverOptions) -> Met
 /// options come back as [`Solution::error`] with empty output, failures during integration
 /// keep the output computed so far.
 pub fn solve(sys: &dyn OdeSystem, x0: &[f64], opts: &SolverOptions) -> Solution {
+    solve_impl(sys, x0, opts, None)
+}
+
+/// [`solve`], handing every output point to `sink` as it is reached instead of keeping
+/// it: the returned [`Solution`]'s `t` and `x` are empty (its events, statistics, error
+/// and method are filled), and the memory does not grow with the number of output
+/// points. A sink that fails stops the solve with [`SolveError::Output`].
+pub fn solve_into(
+    sys: &dyn OdeSystem,
+    x0: &[f64],
+    opts: &SolverOptions,
+    sink: &mut dyn OutputSink,
+) -> Solution {
+    solve_impl(sys, x0, opts, Some(sink))
+}
+
+fn solve_impl(
+    sys: &dyn OdeSystem,
+    x0: &[f64],
+    opts: &SolverOptions,
+    sink: Option<&mut dyn OutputSink>,
+) -> Solution {
     let mut sol = Solution {
         t: Vec::new(),
         x: Vec::new(),
@@ -654,6 +693,6 @@ pub fn solve(sys: &dyn OdeSystem, x0: &[f64], opts: &SolverOptions) -> Solution 
         m => m,
     };
     sol.method = method;
-    driver::run(sys, pattern, x0, opts, method, &mut sol);
+    driver::run(sys, pattern, x0, opts, method, &mut sol, sink);
     sol
 }
