@@ -297,14 +297,28 @@ pub(super) fn param(p: &Prepared, name: &str) -> Option<f64> {
         .map(|q| q.value)
 }
 
-/// One sweep over the band with the given overrides: the points (an error per failed run).
+/// The flag that stops a run from outside ([`super::RunControl::cancel`]).
+type Cancel = std::sync::Arc<std::sync::atomic::AtomicBool>;
+
+/// One sweep over the band with the given overrides: the points (an error per failed run)
+/// and, when `cancel` stopped it, the interrupted run (the frequencies after it are not
+/// run: an error each).
+#[allow(clippy::type_complexity)]
 fn sweep(
     ex: &Experiment,
     b: &BandSpec,
     source: &dyn super::ModelSource,
     set: &[(String, String)],
     limits: Option<BandLimits>,
-) -> Result<(BandLimits, Vec<Result<BandPoint, String>>), ModelError> {
+    cancel: Option<&Cancel>,
+) -> Result<
+    (
+        BandLimits,
+        Vec<Result<BandPoint, String>>,
+        Option<crate::sim::SimResult>,
+    ),
+    ModelError,
+> {
     let extra = [
         ("band_v_max".to_string(), b.v_max.clone()),
         (
@@ -338,9 +352,15 @@ fn sweep(
             ));
         }
     }
-    let base = p.opts.clone();
+    let mut base = p.opts.clone();
+    base.cancel = cancel.cloned();
     let mut points = Vec::new();
+    let mut stopped = None;
     for &f in &b.frequencies {
+        if stopped.is_some() {
+            points.push(Err(format!("{f} Hz: not run (interrupted)")));
+            continue;
+        }
         let amp = limits.amplitude(f);
         let set_ok = p
             .sys
@@ -369,8 +389,14 @@ fn sweep(
             measure(&sim.t, &r, &x, f, amp, t_from).map_err(|e| format!("{f} Hz: {e}"))
         })();
         points.push(point);
+        if matches!(
+            sim.error,
+            Some(crate::solve::SolveError::Interrupted { .. })
+        ) {
+            stopped = Some(sim);
+        }
     }
-    Ok((limits, points))
+    Ok((limits, points, stopped))
 }
 
 /// Run a band experiment.
@@ -379,16 +405,25 @@ pub(super) fn run(
     b: &BandSpec,
     source: &dyn super::ModelSource,
     extra_set: &[(String, String)],
+    cancel: Option<&Cancel>,
 ) -> Result<ExperimentResult, ModelError> {
     let start = std::time::Instant::now();
     let mut set: Vec<(String, String)> = ex.set.clone();
     set.extend(extra_set.iter().cloned());
-    let (limits, nominal) = sweep(ex, b, source, &set, None)?;
+    let (limits, nominal, mut stopped) = sweep(ex, b, source, &set, None, cancel)?;
     let mut variants = Vec::new();
     for v in &b.variants {
         let mut s = set.clone();
         s.extend(v.set.iter().cloned());
-        variants.push(sweep(ex, b, source, &s, Some(limits))?.1);
+        if stopped.is_some() {
+            // interrupted: the variants after it do not start
+            let not_run = |f: &f64| Err(format!("{} {f} Hz: not run (interrupted)", v.name));
+            variants.push(b.frequencies.iter().map(not_run).collect());
+            continue;
+        }
+        let (_, points, st) = sweep(ex, b, source, &s, Some(limits), cancel)?;
+        stopped = stopped.or(st);
+        variants.push(points);
     }
     let mut names: Vec<String> = [
         "frequency_hz",
@@ -466,7 +501,9 @@ pub(super) fn run(
     Ok(ExperimentResult {
         verify: None,
         experiment: ex.clone(),
-        sim: None,
+        // the run an interruption stopped, with its rows up to then (a band result has
+        // no trajectory otherwise); ExperimentResult::interrupted() says so
+        sim: stopped,
         freq: None,
         checks,
         error: if errors.is_empty() {

@@ -192,6 +192,7 @@ fn iterate(
     source: &dyn super::ModelSource,
     set: &[(String, String)],
     t_k: Option<&[Cx]>,
+    cancel: Option<&std::sync::Arc<std::sync::atomic::AtomicBool>>,
 ) -> Result<
     (
         Vec<RunFigures>,
@@ -217,6 +218,8 @@ fn iterate(
     }
     let drive = vec![(s.drive.clone(), series_expr(n_bins, period))];
     let mut p = prepare(ex, source, set, &extra, &drive, Vec::new())?;
+    // an interruption stops the iteration at its run (that run is returned as the last)
+    p.opts.cancel = cancel.cloned();
     // The closed loop's response at the bins, from the linearised nominal model.
     let owned;
     let t_k = match t_k {
@@ -317,16 +320,17 @@ pub(super) fn run(
     s: &IlcSpec,
     source: &dyn super::ModelSource,
     extra_set: &[(String, String)],
+    cancel: Option<&std::sync::Arc<std::sync::atomic::AtomicBool>>,
 ) -> Result<ExperimentResult, ModelError> {
     let start = std::time::Instant::now();
     let mut set: Vec<(String, String)> = ex.set.clone();
     set.extend(extra_set.iter().cloned());
-    let (runs, last, t_k, mut error) = iterate(ex, s, source, &set, None)?;
+    let (runs, last, t_k, mut error) = iterate(ex, s, source, &set, None, cancel)?;
     let mut var_runs = Vec::new();
     for v in &s.variants {
         let mut vs = set.clone();
         vs.extend(v.set.iter().cloned());
-        let (r, _, _, e) = iterate(ex, s, source, &vs, Some(&t_k))?;
+        let (r, _, _, e) = iterate(ex, s, source, &vs, Some(&t_k), cancel)?;
         if let Some(e) = e {
             error = Some(match error {
                 Some(x) => format!("{x}; {}: {e}", v.name),

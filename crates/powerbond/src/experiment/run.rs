@@ -127,8 +127,10 @@ pub fn run_controlled(
 ) -> Result<ExperimentResult, ModelError> {
     let progress = control.progress;
     match &ex.kind {
-        Kind::Band(b) => return super::band::run(ex, b, source, extra_set),
-        Kind::Ilc(s) => return super::ilc::run(ex, s, source, extra_set),
+        Kind::Band(b) => {
+            return super::band::run(ex, b, source, extra_set, control.cancel.as_ref())
+        }
+        Kind::Ilc(s) => return super::ilc::run(ex, s, source, extra_set, control.cancel.as_ref()),
         _ => {}
     }
     let start = std::time::Instant::now();
