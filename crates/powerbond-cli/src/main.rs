@@ -685,7 +685,7 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
             .map_err(failed)?;
     let (mut solution, kept) = match streamed {
         Some(p) => {
-            let s = output::stream_csv(p, &sys, |sink| {
+            let s = powerbond::sim::csv::stream_to_file(p, &sys, |sink| {
                 progress::simulate_streaming(&sys, &opts, &model.name, a.quiet, sink)
             })?;
             (s.result, s.last_t)

@@ -31,36 +31,6 @@ pub fn save_csv(sim: &powerbond::sim::SimResult, path: &Path) -> anyhow::Result<
     Ok(())
 }
 
-/// Stream a run's rows into `path` as CSV while `run` computes them (see
-/// [`powerbond::sim::simulate_streaming`]), atomically: the file appears complete (up to a
-/// solver failure or an interruption, whose rows so far are kept) once the run ends; a
-/// failed write leaves no file and is an error naming it.
-pub fn stream_csv(
-    path: &Path,
-    sys: &powerbond::System,
-    run: impl FnOnce(&mut dyn powerbond::sim::RowSink) -> powerbond::sim::Streamed,
-) -> anyhow::Result<powerbond::sim::Streamed> {
-    let at = |source| powerbond::io::WriteError {
-        path: path.to_path_buf(),
-        source,
-    };
-    let file = powerbond::io::AtomicFile::create(path)?;
-    let units: Vec<&str> = sys
-        .output_units()
-        .iter()
-        .map(powerbond::sim::Unit::symbol)
-        .collect();
-    let mut sink =
-        powerbond::sim::csv::CsvSink::new(file, sys.output_names(), &units).map_err(at)?;
-    let mut streamed = run(&mut sink);
-    if let Some(e) = streamed.sink_error.take() {
-        // the temporary file is removed with the sink
-        return Err(at(e).into());
-    }
-    sink.into_inner().map_err(at)?.commit()?;
-    Ok(streamed)
-}
-
 /// Refuse an output path that is one of the inputs (`simulate m.toml -o m.toml` would
 /// overwrite the model): the same file after resolving links and `..`.
 pub fn refuse_input(out: &Path, inputs: &[&Path], flag: &str) -> Result<(), crate::Failure> {

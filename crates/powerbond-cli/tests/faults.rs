@@ -1,6 +1,7 @@
 //! Faults outside the model text (issue #20): inputs that are devices or pipes, outputs
 //! on a full disk, interruption by signals, concurrent processes, untrusted names.
-//! Each test runs the real binary in a child process.
+//! Each test runs the real binary in a child process. One idea (the issue's faults, in its
+//! item order, sharing the child-process helpers), so the file stays whole.
 
 mod common;
 use common::*;

@@ -1,5 +1,6 @@
 //! Analysis: linearisation, steady states, frequency response and time-domain metrics,
-//! each compared with a closed form.
+//! each compared with a closed form. One idea (the analysis against hand-derived
+//! solutions, sharing the small models at the top), so the file stays whole.
 
 use powerbond::analysis::{
     bode, dc_gain, linearize, modes, poles, response_at, state_at, steady_state, steady_state_with,

@@ -142,6 +142,32 @@ impl<W: std::io::Write> super::RowSink for CsvSink<W> {
     }
 }
 
+/// Stream a run's rows into the file `path` as CSV while `run` computes them (give `run`'s
+/// sink to [`simulate_streaming`](super::simulate_streaming)), atomically
+/// ([`crate::io::AtomicFile`]): the file appears once the run ends, complete up to its
+/// end, a solver failure or an interruption (the rows so far are kept); a failed write
+/// leaves no file and is the error, naming the file.
+pub fn stream_to_file(
+    path: &std::path::Path,
+    sys: &crate::compile::System,
+    run: impl FnOnce(&mut dyn super::RowSink) -> super::Streamed,
+) -> Result<super::Streamed, crate::io::WriteError> {
+    let at = |source| crate::io::WriteError {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = crate::io::AtomicFile::create(path)?;
+    let units: Vec<&str> = sys.output_units().iter().map(super::Unit::symbol).collect();
+    let mut sink = CsvSink::new(file, sys.output_names(), &units).map_err(at)?;
+    let mut streamed = run(&mut sink);
+    if let Some(e) = streamed.sink_error.take() {
+        // the temporary file is removed with the sink
+        return Err(at(e));
+    }
+    sink.into_inner().map_err(at)?.commit()?;
+    Ok(streamed)
+}
+
 /// Append `v` in the shortest form that reads back to the same `f64` (zmij's
 /// Schubfach-based formatter: `0.15`, `7092715.231788081`, `2.0734219883943246e-5`,
 /// `1e300`), with an integral value written without `.0` (`0`, `1`, `-0`, as Rust's
