@@ -148,6 +148,7 @@ fn feedforward_run(exact: bool) -> (SimResult, f64, f64, f64, f64) {
         ("r", sp("ref.r")),
         ("y", sp("0")),
         ("K_p", sp("0 1/m")),
+        ("K_v", sp("2.5 s/m")),
         ("u_max", sp("100")),
         ("u_min", sp("-100")),
     ];

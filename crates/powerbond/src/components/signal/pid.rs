@@ -15,7 +15,7 @@ const S2_PER_M: Dimension = Dimension::new(-1, 0, 2, 0, 0, 0, 0);
 pub static PID: ComponentDef = ComponentDef {
     type_name: "pid",
     category: "signal",
-    summary: "feedforward PID (filtered derivative, velocity/acceleration feedforward, output limit, anti-windup)",
+    summary: "PID with filtered derivative, output limit, anti-windup and optional velocity/acceleration feedforward (off by default)",
     doc: r#"Position controller of the shaker: the feedforward PID of Arvani et al. (2011),
 section 3, after Caputo (1996). With the reference `r` and the measurement `y` (both in m):
 
@@ -55,9 +55,12 @@ integral' = e   otherwise
 written `if(u_raw > u_max, min(e, 0), if(u_raw < u_min, max(e, 0), e))`. Setting
 `anti_windup = 0` integrates `e` always (for comparison). `integral(0) = 0`.
 
-**Defaults** (the project's shaker controller; the paper does not give its gains, so they
-are *assumed*): K_p = 40 1/m, K_i = 0, K_d = 0, K_v = 2.5 s/m, K_a = 0, limits -1..1 (the
-normalised valve command). Further assumptions not in the paper:
+**Defaults**: K_p = 40 1/m, K_i = 0, K_d = 0, limits -1..1 (the normalised valve
+command), and **no feedforward** (K_v = 0, K_a = 0): a plain PID unless asked. The shaker
+models ask for the velocity feedforward explicitly (`K_v = "2.5 s/m"` in
+examples/shaker/models/*.toml; the paper does not give its gains, so they are *assumed*).
+For a plain P, PI or PID without the filters and feedforward inputs, see `p_controller`,
+`pi_controller` and `pid_controller`. Further assumptions not in the paper:
 the derivative filter time constant T_f = 2 ms, the conditional-integration anti-windup
 rule, and the use of one filter time constant for the error and the reference derivatives.
 
@@ -96,8 +99,8 @@ Outputs: `u`, `u_raw`, `e`, `e_dot_f`, `r_dot_f`, `r_ddot_f`, `integral`."#,
             name: "K_v",
             unit: "s/m",
             dim: S_PER_M,
-            default: Some("2.5 s/m"),
-            description: "velocity feedforward gain",
+            default: Some("0 s/m"),
+            description: "velocity feedforward gain (0: none unless asked)",
         },
         ParamDef {
             name: "K_a",
