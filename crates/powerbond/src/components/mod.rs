@@ -12,7 +12,10 @@
 //! `valve.x_v`. A bond to a component port (`valve.A`) is bound to the inner element
 //! the component declares for that port.
 
+pub mod electrical;
 pub mod hydraulic;
+pub mod mechanical;
+mod parts;
 pub mod signal;
 
 use crate::graph::{Domain, Loc};
@@ -84,7 +87,13 @@ pub struct ComponentDef {
 
 /// Every component type, by category.
 pub fn registry() -> Vec<&'static ComponentDef> {
-    hydraulic::ALL.iter().chain(signal::ALL).copied().collect()
+    hydraulic::ALL
+        .iter()
+        .chain(signal::ALL)
+        .chain(mechanical::ALL)
+        .chain(electrical::ALL)
+        .copied()
+        .collect()
 }
 
 /// A component type by name.

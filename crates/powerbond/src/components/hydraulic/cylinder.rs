@@ -287,7 +287,7 @@ are assumed defaults of this library."#,
 /// The value of a parameter of the instance when it is written as a number or a
 /// quantity (or as the name of another such parameter of the same instance), with the
 /// place it was written; `None` for expressions.
-pub(super) fn literal(ex: &Expansion<'_>, param: &str) -> Option<(f64, Loc)> {
+pub(crate) fn literal(ex: &Expansion<'_>, param: &str) -> Option<(f64, Loc)> {
     let mut name = ex.p(param);
     for _ in 0..8 {
         let p = ex.spec.params.iter().rev().find(|p| p.name == name)?;
@@ -317,7 +317,7 @@ pub(super) fn literal(ex: &Expansion<'_>, param: &str) -> Option<(f64, Loc)> {
 
 /// Check a literal parameter value with `ok`; the error names the component and the
 /// parameter and says what is required.
-pub(super) fn check(
+pub(crate) fn check(
     ex: &Expansion<'_>,
     param: &str,
     unit: &str,

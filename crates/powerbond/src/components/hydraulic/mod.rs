@@ -1,14 +1,20 @@
 //! Hydraulic components. Efforts are gauge pressures (Pa), flows volume flows (m^3/s).
 
 mod accumulator;
+mod actuators;
 mod cylinder;
 mod fluid;
 mod hose;
 mod laminar;
+mod machines;
 mod orifice;
 mod relief_valve;
+mod sensors;
 mod servovalve;
 mod sources;
+mod valves;
+
+pub(crate) use cylinder::{check, literal};
 
 use super::ComponentDef;
 
@@ -25,4 +31,23 @@ pub static ALL: &[&ComponentDef] = &[
     &cylinder::CYLINDER,
     &accumulator::ACCUMULATOR,
     &hose::HOSE,
+    &actuators::VOLUME,
+    &actuators::DOUBLE_ROD_CYLINDER,
+    &actuators::SINGLE_ACTING_CYLINDER,
+    &valves::CHECK_VALVE,
+    &valves::PILOT_CHECK_VALVE,
+    &valves::VALVE_2_2,
+    &valves::VALVE_3_2,
+    &valves::VALVE_4_3,
+    &valves::RELIEF_VALVE_POPPET,
+    &valves::PRESSURE_REDUCING_VALVE,
+    &valves::FLOW_CONTROL_VALVE,
+    &valves::SHUTTLE_VALVE,
+    &machines::PUMP,
+    &machines::VARIABLE_PUMP,
+    &machines::PC_PUMP,
+    &machines::HYDRAULIC_MOTOR,
+    &sensors::PRESSURE_SENSOR,
+    &sensors::FLOW_SENSOR,
+    &sensors::POWER_SENSOR,
 ];

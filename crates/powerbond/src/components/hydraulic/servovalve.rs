@@ -10,7 +10,7 @@ use crate::units::Dimension;
 pub static SERVOVALVE: ComponentDef = ComponentDef {
     type_name: "servovalve",
     category: "hydraulic",
-    summary: "four-way critically centred servovalve: torque motor, 2nd-order spool, four square-root lands",
+    summary: "four-way servovalve (critically centred by default): torque motor, 2nd-order spool, four square-root lands; lap, coil/spool order and clamp options",
     doc: r#"Four-way, critically centred flow-control servovalve of the Moog D765 type, after
 Arvani, Rideout, Krouglicof and Butt (2011), section 2.1, eq. 1-10.
 
@@ -58,6 +58,17 @@ response; when given it overrides `zeta_V`): with `M = 10^(peak_dB/20)` and eq. 
 The values used are the derived parameters `omega` and `zeta` of the instance; the
 form is chosen in the model file (a later `--set` of the unused form has no effect).
 The defaults of `f_V` and `peak_dB` are the values equivalent to `omega_V` and `zeta_V`.
+
+**Options** (the defaults keep the valve above). `lap` (a fraction of the rated stroke)
+shifts every land: `max(y - lap, 0)` and `max(-y - lap, 0)`, so `lap > 0` is an overlapped
+valve with a dead band of `+-lap` and `lap < 0` an underlapped one whose four lands are open
+by `-lap` at centre (Merritt 1967, section 3.4). `coil_order` 0 drives the spool with
+`i_n = u` directly (no torque-motor lag), 1 is the L_c/R_c coil above, 2 adds a second
+first-order lag `tau_c2` after the coil. `spool_order` 0 gives `x_v = i_n` (static spool),
+1 a first-order spool `tau_V x_v' = i_n - x_v`, 2 the second-order spool above.
+`clamp_input = 1` moves the limit from the spool position to the command:
+`u_c = clamp(u, -1, 1)` drives the amplifier and `y = x_v` is not clamped (a dynamic
+overshoot of the spool past 1 then opens the valve further).
 
 **Derived parameters**: `K_V`, `K_VPL`, `K_VRL`, `omega`, `zeta`.
 
@@ -179,6 +190,48 @@ simulation and control", 2011, eq. 1-10 and figures 3-7."#,
             ),
             description: "resonance peaking of the spool response in dB (datasheet form; overrides zeta_V when given)",
         },
+        ParamDef {
+            name: "lap",
+            unit: "1",
+            dim: Dimension::NONE,
+            default: Some("0"),
+            description: "land lap as a fraction of the rated stroke: > 0 overlap (dead band), < 0 underlap (open centre); 0 critically centred",
+        },
+        ParamDef {
+            name: "coil_order",
+            unit: "1",
+            dim: Dimension::NONE,
+            default: Some("1"),
+            description: "torque-motor lag: 0 none (i_n = u), 1 the L_c/R_c coil, 2 the coil and a second lag tau_c2 (literal)",
+        },
+        ParamDef {
+            name: "tau_c2",
+            unit: "s",
+            dim: Dimension::TIME,
+            default: Some("L_c / R_c"),
+            description: "time constant of the second torque-motor lag (coil_order = 2)",
+        },
+        ParamDef {
+            name: "spool_order",
+            unit: "1",
+            dim: Dimension::NONE,
+            default: Some("2"),
+            description: "spool dynamics: 0 none (x_v = i_n), 1 first order tau_V, 2 second order omega, zeta (literal)",
+        },
+        ParamDef {
+            name: "tau_V",
+            unit: "s",
+            dim: Dimension::TIME,
+            default: Some("1 / omega_V"),
+            description: "spool time constant (spool_order = 1)",
+        },
+        ParamDef {
+            name: "clamp_input",
+            unit: "1",
+            dim: Dimension::NONE,
+            default: Some("0"),
+            description: "0: the spool position is clamped to -1..1 (output); 1: the command is clamped instead (input) and the spool is not",
+        },
     ],
     inputs: &[SignalDef {
         name: "u",
@@ -247,7 +300,17 @@ simulation and control", 2011, eq. 1-10 and figures 3-7."#,
 };
 
 fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
-    let u = ex.input("u")?;
+    use crate::components::parts::choice;
+    let coil_order = choice(ex, "coil_order", &[0, 1, 2])?;
+    let spool_order = choice(ex, "spool_order", &[0, 1, 2])?;
+    let clamp_input = choice(ex, "clamp_input", &[0, 1])? == 1;
+    let u_given = ex.input("u")?;
+    let u_cmd = u_given.clone();
+    let u = if clamp_input {
+        format!("clamp({u_given}, -1, 1)")
+    } else {
+        u_given
+    };
     let p = |ex: &Expansion<'_>, n: &str| ex.p(n);
 
     // ---- derived parameters
@@ -278,34 +341,59 @@ fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
     ex.derived("zeta", &zeta);
 
     // ---- torque motor: MSe (amplifier) - 1 - I (L_c), R (R_c)
-    let volts = format!("{u} * {} * {}", p(ex, "R_c"), p(ex, "i_rated"));
-    ex.element(
-        "Amp",
-        "MSe",
-        &[("effort", volts), ("domain", "electrical".into())],
-    );
-    ex.element("Coil", "1", &[("domain", "electrical".into())]);
-    ex.element("Lc", "I", &[("I", p(ex, "L_c"))]);
-    ex.element("Rc", "R", &[("R", p(ex, "R_c"))]);
-    ex.bond("Amp", "Coil");
-    ex.bond("Coil", "Lc");
-    ex.bond("Coil", "Rc");
-    let i = ex.q("Lc.f");
-    ex.output("i", &i);
+    if coil_order == 0 {
+        ex.output("i", &format!("{u} * {}", p(ex, "i_rated")));
+    } else {
+        let volts = format!("{u} * {} * {}", p(ex, "R_c"), p(ex, "i_rated"));
+        ex.element(
+            "Amp",
+            "MSe",
+            &[("effort", volts), ("domain", "electrical".into())],
+        );
+        ex.element("Coil", "1", &[("domain", "electrical".into())]);
+        ex.element("Lc", "I", &[("I", p(ex, "L_c"))]);
+        ex.element("Rc", "R", &[("R", p(ex, "R_c"))]);
+        ex.bond("Amp", "Coil");
+        ex.bond("Coil", "Lc");
+        ex.bond("Coil", "Rc");
+        let i = ex.q("Lc.f");
+        ex.output("i", &i);
+    }
     let i_n = format!("{} / {}", ex.q("i"), p(ex, "i_rated"));
-    ex.output("i_n", &i_n);
+    if coil_order == 2 {
+        ex.output("i_n1", &i_n);
+        ex.block(
+            "i_n",
+            "first_order",
+            &[("input", ex.q("i_n1")), ("tau", p(ex, "tau_c2"))],
+        );
+    } else {
+        ex.output("i_n", &i_n);
+    }
 
     // ---- spool: second-order block and clamp
-    ex.block(
-        "x_v",
-        "second_order",
-        &[
-            ("input", ex.q("i_n")),
-            ("omega", p(ex, "omega")),
-            ("zeta", p(ex, "zeta")),
-        ],
-    );
-    let y = format!("clamp({}, -1, 1)", ex.q("x_v"));
+    match spool_order {
+        0 => ex.output("x_v", &ex.q("i_n")),
+        1 => ex.block(
+            "x_v",
+            "first_order",
+            &[("input", ex.q("i_n")), ("tau", p(ex, "tau_V"))],
+        ),
+        _ => ex.block(
+            "x_v",
+            "second_order",
+            &[
+                ("input", ex.q("i_n")),
+                ("omega", p(ex, "omega")),
+                ("zeta", p(ex, "zeta")),
+            ],
+        ),
+    }
+    let y = if clamp_input {
+        ex.q("x_v")
+    } else {
+        format!("clamp({}, -1, 1)", ex.q("x_v"))
+    };
     ex.output("y", &y);
 
     // ---- ports: 0-junctions
@@ -316,11 +404,12 @@ fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
 
     // ---- lands: MR on a 1-junction from -> J -> to, so that e = p_from - p_to
     let y = ex.q("y");
+    let lap = p(ex, "lap");
     let lands = [
-        ("PA", "P", "A", "K_VPL", format!("max({y}, 0)")),
-        ("BT", "B", "T", "K_VRL", format!("max({y}, 0)")),
-        ("PB", "P", "B", "K_VPL", format!("max(-{y}, 0)")),
-        ("AT", "A", "T", "K_VRL", format!("max(-{y}, 0)")),
+        ("PA", "P", "A", "K_VPL", format!("max({y} - {lap}, 0)")),
+        ("BT", "B", "T", "K_VRL", format!("max({y} - {lap}, 0)")),
+        ("PB", "P", "B", "K_VPL", format!("max(-{y} - {lap}, 0)")),
+        ("AT", "A", "T", "K_VRL", format!("max(-{y} - {lap}, 0)")),
     ];
     for (name, from, to, k, open) in lands {
         let j = format!("J_{name}");
@@ -364,7 +453,7 @@ fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
     );
     ex.monitor(
         "command_limit",
-        &format!("abs({u})"),
+        &format!("abs({u_cmd})"),
         Above,
         "1",
         "the command is beyond the rated current (|u| > 1)",

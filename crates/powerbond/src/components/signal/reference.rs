@@ -223,13 +223,13 @@ increasing), held at the end values outside; `r_dot`, the slope of the current s
     expand: expand_table,
 };
 
-fn list_numbers(ex: &Expansion<'_>, name: &str) -> Result<Vec<f64>, ModelError> {
+pub(crate) fn list_numbers(ex: &Expansion<'_>, name: &str) -> Result<Vec<f64>, ModelError> {
     let v = ex.raw_input(name).ok_or_else(|| {
         ex.error(
             ErrorKind::Missing,
             format!(
-                "component '{}' (reference_table) needs the list '{name}'",
-                ex.name
+                "component '{}' ({}) needs the list '{name}'",
+                ex.name, ex.def.type_name
             ),
         )
     })?;
