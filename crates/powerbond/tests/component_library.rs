@@ -348,7 +348,7 @@ y = "n.y"
 #[test]
 fn mass_spring_damper_from_components_matches_the_closed_form() {
     // M x'' + b x' + k x = F (step at 0): underdamped closed form.
-    let (m, b, k, f) = (2.0, 4.0, 200.0, 10.0);
+    let (m, b, k, f) = (2.0f64, 4.0, 200.0, 10.0);
     let r = run(
         r#"
 [components]
@@ -370,8 +370,8 @@ F = "k.F"
         2.0,
         0.01,
     );
-    let wn = (k / m as f64).sqrt();
-    let z = b / (2.0 * (k * m as f64).sqrt());
+    let wn = (k / m).sqrt();
+    let z = b / (2.0 * (k * m).sqrt());
     let wd = wn * (1.0 - z * z).sqrt();
     let exact = |t: f64| {
         f / k * (1.0 - (-z * wn * t).exp() * ((wd * t).cos() + z * wn / wd * (wd * t).sin()))
@@ -384,7 +384,7 @@ F = "k.F"
 
 #[test]
 fn rotational_chain_inertia_torsion_damper() {
-    let (j, b, k, t0) = (0.5, 1.0, 50.0, 2.0);
+    let (j, b, k, t0) = (0.5f64, 1.0, 50.0, 2.0);
     let r = run(
         r#"
 [components]
@@ -405,8 +405,8 @@ phi = "j.x"
         2.0,
         0.01,
     );
-    let wn = (k / j as f64).sqrt();
-    let z = b / (2.0 * (k * j as f64).sqrt());
+    let wn = (k / j).sqrt();
+    let z = b / (2.0 * (k * j).sqrt());
     let wd = wn * (1.0 - z * z).sqrt();
     let exact = |t: f64| {
         t0 / k * (1.0 - (-z * wn * t).exp() * ((wd * t).cos() + z * wn / wd * (wd * t).sin()))
@@ -691,7 +691,7 @@ const FLUID: &str = "fluid = { type = \"fluid\" }\n";
 fn check_valve_opens_above_cracking_and_blocks_backwards() {
     // q = Cd A x sqrt(2/rho) sroot(dp), x = clamp((dp - p_c)/dp_o, 0, 1), ports held by
     // ideal sources: dp = 1.5 bar (half open), 5 bar (open), -5 bar (closed).
-    let (cd, a, rho, dl) = (0.61, 1e-5, 867.0, 1e4);
+    let (cd, a, rho, dl) = (0.61, 1e-5, 867.0f64, 1e4f64);
     let sroot = |x: f64| x / (x * x + dl * dl).powf(0.25);
     for dp in [1.5e5, 5e5, -5e5] {
         let r = run(
@@ -715,7 +715,7 @@ q = "cv.q"
             0.01,
         );
         let x = ((dp - 1e5) / 1e5_f64).clamp(0.0, 1.0);
-        let q = cd * a * x * (2.0 / rho as f64).sqrt() * sroot(dp);
+        let q = cd * a * x * (2.0 / rho).sqrt() * sroot(dp);
         let e = max_err(&r, "q", 0.0, |_| q);
         assert!(e < 1e-12 + 1e-9 * q.abs(), "dp {dp}: q error {e}");
     }
