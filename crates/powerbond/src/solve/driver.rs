@@ -136,6 +136,13 @@ pub(crate) fn run(
         return;
     }
     ctx.k_next = 1;
+    if n == 0 {
+        // No state (a static valve bench, a signal chain without integrators): nothing to
+        // integrate, the outputs are functions of time alone; each output point is exact.
+        sol.error = stateless(&mut ctx, sol).err();
+        sol.stats.rhs_evals = c.rhs_evals.get();
+        return;
+    }
     if nr > 0 {
         sys.roots(opts.t0, x0, &mut ctx.g_prev);
         for i in 0..nr {
@@ -195,6 +202,29 @@ fn explain(
 }
 
 /// Keep one output point in `sol`, or hand it to the sink.
+/// The output grid of a system with no state: every point recorded as it is, with the
+/// interruption flag and the wall-clock limit checked as between steps.
+fn stateless(ctx: &mut Ctx<'_, '_, '_>, sol: &mut Solution) -> Result<(), SolveError> {
+    let mut k = ctx.k_next;
+    while let Some(t) = ctx.out_time(k) {
+        if let Some(c) = &ctx.opts.cancel {
+            if c.load(std::sync::atomic::Ordering::Relaxed) {
+                return Err(SolveError::Interrupted { t: ctx.t });
+            }
+        }
+        if let Some(limit) = ctx.opts.wall_clock_limit {
+            if ctx.started.elapsed() > limit {
+                return Err(SolveError::WallClockLimit { t: ctx.t, limit });
+            }
+        }
+        record(&mut ctx.sink, sol, t, &[])?;
+        ctx.t = t;
+        k += 1;
+    }
+    ctx.k_next = k;
+    Ok(())
+}
+
 fn record(
     sink: &mut Option<&mut dyn OutputSink>,
     sol: &mut Solution,
