@@ -77,19 +77,22 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod columns;
 pub mod plan;
+mod run;
 pub mod table;
 
+pub use columns::{metric_columns, metric_unit, si_unit};
 pub use plan::{parse_shard, parse_vary, resolve, Dist, Plan, Values, Vary};
 pub use table::{merge, Merged, Table};
 
-use crate::experiment::{self, Experiment, Kind, ModelSource};
+use crate::experiment::{Experiment, ModelSource};
 use crate::model::ModelError;
-use plan::value_text;
+use run::{run_one, Ctx, FixedSource, Row};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use table::{columns, field};
+use table::columns;
 
 /// What can go wrong in a sweep.
 #[derive(Debug, thiserror::Error)]
@@ -101,16 +104,17 @@ pub enum SweepError {
     /// The experiment's model is bad.
     #[error(transparent)]
     Model(#[from] ModelError),
-    /// Reading or writing a file.
-    #[error("{what} {path}: {source}")]
+    /// Reading or writing a file. The message names the operating system's error
+    /// (`writing out/runs/run-3.csv: No space left on device`), so the error is not also
+    /// its [`std::error::Error::source`]: a chain printed whole (`{:#}`) names it once.
+    #[error("{what} {path}: {cause}")]
     Io {
-        /// "creating", "writing", "reading".
+        /// "creating", "writing", "reading", "removing".
         what: &'static str,
         /// The file.
         path: String,
         /// What went wrong.
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
 }
 
@@ -121,24 +125,12 @@ impl SweepError {
     }
 
     /// An I/O error on `path`.
-    pub fn io(what: &'static str, path: &Path, source: std::io::Error) -> SweepError {
+    pub fn io(what: &'static str, path: &Path, cause: std::io::Error) -> SweepError {
         SweepError::Io {
             what,
             path: path.display().to_string(),
-            source,
+            cause,
         }
-    }
-}
-
-/// A model source with one model text, shared by the worker threads.
-struct FixedSource {
-    text: String,
-    name: String,
-}
-
-impl ModelSource for FixedSource {
-    fn model_text(&self, _path: &str) -> Result<(String, String), ModelError> {
-        Ok((self.text.clone(), self.name.clone()))
     }
 }
 
@@ -150,250 +142,6 @@ fn fnv1a(bytes: &[u8]) -> u64 {
         h = h.wrapping_mul(0x0100_0000_01b3);
     }
     h
-}
-/// The metric column names of an experiment, in the order of its acceptance bounds
-/// (the names `powerbond run` prints in its summary), made unique.
-pub fn metric_columns(ex: &Experiment) -> Vec<String> {
-    let mut out: Vec<String> = Vec::new();
-    for a in &ex.acceptance {
-        let base = match (&ex.kind, &a.signal) {
-            (Kind::Time, Some(s)) if !s.is_empty() => format!("{}({s})", a.metric),
-            _ => a.metric.clone(),
-        };
-        let mut name = base.clone();
-        let mut k = 2;
-        while out.contains(&name) {
-            name = format!("{base}_{k}");
-            k += 1;
-        }
-        out.push(name);
-    }
-    if ex.verify.is_some() {
-        // the convergence check's column (see [`crate::verify`])
-        let mut name = "verify".to_string();
-        let mut k = 2;
-        while out.contains(&name) {
-            name = format!("verify_{k}");
-            k += 1;
-        }
-        out.push(name);
-    }
-    out
-}
-/// The SI unit of a parameter, from its dimension ("kg" for a mass; "-" when unknown).
-pub fn si_unit(dim: Option<crate::units::Dimension>) -> String {
-    match dim {
-        Some(d) if d.is_dimensionless() => "-".into(),
-        Some(d) => {
-            let s = d.describe();
-            match (s.rfind('('), s.ends_with(')')) {
-                // "damping (kg/s = N s/m)": the first form.
-                (Some(i), true) => s[i + 1..s.len() - 1]
-                    .split(" = ")
-                    .next()
-                    .unwrap_or_default()
-                    .to_string(),
-                _ => s,
-            }
-        }
-        None => "-".into(),
-    }
-}
-
-/// The unit of a metric column (`overshoot_percent(x)`, `peak_hz`, ...): from the metric
-/// itself (%, s, dB, Hz, deg, - for `completed`), or for a metric in the signal's own unit
-/// (max, min, mean, final, steady_state_error, rms_error, max_error) `signal_unit`, the
-/// unit of the signal; "" when unknown.
-pub fn metric_unit(col: &str, signal_unit: Option<&str>) -> String {
-    let m = col.split('(').next().unwrap_or(col);
-    // A repeated metric is made unique with a suffix `_2`, `_3`.
-    let m = match m.rsplit_once('_') {
-        Some((head, n))
-            if n.chars().all(|c| c.is_ascii_digit())
-                && !n.is_empty()
-                && head != "settling_time" =>
-        {
-            head
-        }
-        _ => m,
-    };
-    match m {
-        "overshoot_percent" | "rms_error_percent" => "%".into(),
-        "settling_time_2" | "settling_time_5" | "rise_time" => "s".into(),
-        "peak_db" | "dc_gain_db" | "gain_margin_db" => "dB".into(),
-        "peak_hz" | "phase_crossing_hz" | "bandwidth_hz" | "phase_crossover_hz"
-        | "gain_crossover_hz" => "Hz".into(),
-        "phase_margin_deg" => "deg".into(),
-        "completed" => "-".into(),
-        "max" | "min" | "mean" | "final" | "steady_state_error" | "rms_error" | "max_error" => {
-            signal_unit.unwrap_or_default().to_string()
-        }
-        _ => String::new(),
-    }
-}
-
-/// One finished run.
-struct Row {
-    index: usize,
-    line: String,
-    failed: bool,
-    interrupted: bool,
-    all_pass: bool,
-}
-
-/// Everything a worker needs for a run.
-struct Ctx<'a> {
-    ex: &'a Experiment,
-    source: &'a FixedSource,
-    base_set: &'a [(String, String)],
-    plan: &'a Plan,
-    n_metrics: usize,
-    runs_dir: Option<PathBuf>,
-    width: usize,
-    cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
-}
-
-impl Ctx<'_> {
-    /// The varied values of run `r` as `--set` pairs (with the base overrides) and in SI.
-    fn values(&self, r: usize) -> (Vec<(String, String)>, Vec<f64>) {
-        let vals = self.plan.values(r);
-        let mut set: Vec<(String, String)> = self.base_set.to_vec();
-        let mut si = Vec::with_capacity(vals.len());
-        for (v, x) in self.plan.vary.iter().zip(&vals) {
-            let text = value_text(*x, &v.unit);
-            si.push(
-                crate::units::parse_quantity(&text)
-                    .map(|q| q.value)
-                    .unwrap_or(*x),
-            );
-            set.push((v.name.clone(), text));
-        }
-        (set, si)
-    }
-
-    /// The table row of run `r`.
-    fn line(
-        &self,
-        r: usize,
-        si: &[f64],
-        status: &str,
-        cells: &[(String, String)],
-        all_pass: bool,
-        message: &str,
-    ) -> String {
-        let mut line = format!("{r}");
-        for v in si {
-            let _ = write!(line, ",{v}");
-        }
-        let _ = write!(line, ",{status}");
-        for (v, p) in cells {
-            let _ = write!(line, ",{v},{p}");
-        }
-        let _ = write!(
-            line,
-            ",{},{}",
-            if all_pass { "PASS" } else { "FAIL" },
-            field(message)
-        );
-        line
-    }
-
-    /// The row of a run that an interruption kept from starting.
-    fn not_started(&self, r: usize) -> Row {
-        let (_, si) = self.values(r);
-        let cells = vec![(String::new(), String::new()); self.n_metrics];
-        Row {
-            index: r,
-            line: self.line(
-                r,
-                &si,
-                "interrupted",
-                &cells,
-                false,
-                "interrupted before the run started",
-            ),
-            failed: false,
-            interrupted: true,
-            all_pass: false,
-        }
-    }
-}
-
-/// Run `r` and format its table row; only I/O errors are errors.
-fn run_one(ctx: &Ctx<'_>, r: usize) -> Result<Row, SweepError> {
-    let (set, si) = ctx.values(r);
-    let control = experiment::RunControl {
-        progress: None,
-        cancel: ctx.cancel.clone(),
-    };
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        experiment::run_controlled(ctx.ex, ctx.source, &set, &control)
-    }));
-    let mut interrupted = false;
-    let mut message = String::new();
-    let mut cells = vec![(String::new(), String::new()); ctx.n_metrics];
-    let mut all_pass = false;
-    let failed = match outcome {
-        Err(_) => {
-            message = "internal error: the run panicked".into();
-            true
-        }
-        Ok(Err(e)) => {
-            message = e.to_string();
-            true
-        }
-        Ok(Ok(res)) => {
-            interrupted = res.interrupted();
-            all_pass = res.error.is_none() && res.checks.iter().all(|c| c.pass);
-            let mut notes = Vec::new();
-            for (k, c) in res.checks.iter().enumerate().take(ctx.n_metrics) {
-                cells[k] = (
-                    format!("{}", c.value),
-                    if c.pass { "PASS" } else { "FAIL" }.to_string(),
-                );
-                if !c.note.is_empty() {
-                    notes.push(format!("{}: {}", c.metric, c.note));
-                }
-            }
-            if let Some(e) = &res.error {
-                message = e.clone();
-            }
-            experiment::sweep_cell(&res, &mut cells, &mut notes);
-            if !notes.is_empty() {
-                if !message.is_empty() {
-                    message.push_str("; ");
-                }
-                message.push_str(&notes.join("; "));
-            }
-            if let Some(dir) = &ctx.runs_dir {
-                let path = dir.join(format!("run-{r:0w$}.csv", w = ctx.width));
-                if let Some(sim) = &res.sim {
-                    crate::io::write_atomic(&path, |w| sim.write_csv(w))
-                        .map_err(|e| SweepError::io("writing", &path, e.source))?;
-                } else if let Some(fr) = &res.freq {
-                    crate::io::write::write_bytes(&path, fr.to_csv().as_bytes())
-                        .map_err(|e| SweepError::io("writing", &path, e.source))?;
-                }
-            }
-            res.error.is_some() && !interrupted
-        }
-    };
-    if interrupted {
-        // the metrics of a run cut short are not its figures
-        cells = vec![(String::new(), String::new()); ctx.n_metrics];
-    }
-    let status = match (interrupted, failed) {
-        (true, _) => "interrupted",
-        (false, true) => "failed",
-        (false, false) => "ok",
-    };
-    Ok(Row {
-        index: r,
-        line: ctx.line(r, &si, status, &cells, all_pass, &message),
-        failed,
-        interrupted,
-        all_pass,
-    })
 }
 
 /// Most parallel runs per core of a sweep ([`Sweep::threads`]).
@@ -862,5 +610,32 @@ impl Sweep {
             passed: rows.iter().filter(|r| r.all_pass).count(),
             interrupted: rows.iter().filter(|r| r.interrupted).count(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SweepError;
+
+    /// An I/O error is named once, in the message and not again as the source, however
+    /// the chain is printed.
+    #[test]
+    fn io_error_is_named_once() {
+        let e = SweepError::io(
+            "writing",
+            "out/run-1.csv".as_ref(),
+            std::io::Error::other("disk full"),
+        );
+        assert_eq!(e.to_string(), "writing out/run-1.csv: disk full");
+        assert!(std::error::Error::source(&e).is_none());
+        // the whole chain, as anyhow's `{:#}` prints it
+        let top = crate::Error::Sweep(e);
+        let mut whole = top.to_string();
+        let mut s = std::error::Error::source(&top);
+        while let Some(c) = s {
+            whole.push_str(&format!(": {c}"));
+            s = c.source();
+        }
+        assert_eq!(whole.matches("disk full").count(), 1, "{whole}");
     }
 }
