@@ -125,7 +125,6 @@ pub fn run_controlled(
     extra_set: &[(String, String)],
     control: &RunControl<'_>,
 ) -> Result<ExperimentResult, ModelError> {
-    let progress = control.progress;
     match &ex.kind {
         Kind::Band(b) => return super::band::run(ex, b, source, extra_set),
         Kind::Ilc(s) => return super::ilc::run(ex, s, source, extra_set),
@@ -138,6 +137,21 @@ pub fn run_controlled(
         spec.set(k, v);
     }
     let model = crate::model::build(&spec)?;
+    let sys = compile_for(ex, &model)?;
+    let mut result = run_compiled(ex, &model, &sys, control)?;
+    result.seconds = start.elapsed().as_secs_f64();
+    Ok(result)
+}
+
+/// Compile `model` (built from the experiment's model file with its overrides) the way
+/// [`run_controlled`] does for a time or frequency experiment (the energy columns, the
+/// linearisation inputs). With [`run_compiled`], a caller that runs one model many times
+/// (a sweep) compiles once and changes parameters with
+/// [`crate::compile::System::set_param_values`].
+pub fn compile_for(
+    ex: &Experiment,
+    model: &crate::graph::Model,
+) -> Result<crate::compile::System, ModelError> {
     let inputs = match &ex.kind {
         Kind::Frequency { input, rates, .. } => {
             let mut v = vec![input.clone()];
@@ -147,7 +161,7 @@ pub fn run_controlled(
         Kind::Time | Kind::Band(_) | Kind::Ilc(_) => Vec::new(),
     };
     let sys = compile(
-        &model,
+        model,
         &CompileOptions {
             energy: ex.energy && matches!(ex.kind, Kind::Time),
             inputs,
@@ -157,10 +171,26 @@ pub fn run_controlled(
     .map_err(|e| {
         ModelError::new(
             ErrorKind::Expression,
-            crate::compile::compile_error_place(&model, &e),
+            crate::compile::compile_error_place(model, &e),
             e.to_string(),
         )
     })?;
+    Ok(sys)
+}
+
+/// The rest of [`run_controlled`] for a time or frequency experiment, on a compiled
+/// system `sys` of `model` (from [`compile_for`], its parameters at `model`'s values):
+/// the solve or the frequency response, then the acceptance checks. `seconds` counts
+/// from the call. Band and ILC experiments are not run here (they run many models of
+/// their own): they give an empty result.
+pub fn run_compiled(
+    ex: &Experiment,
+    model: &crate::graph::Model,
+    sys: &crate::compile::System,
+    control: &RunControl<'_>,
+) -> Result<ExperimentResult, ModelError> {
+    let progress = control.progress;
+    let start = std::time::Instant::now();
     let method = match &ex.solver {
         Some(s) => Some(s.parse::<Method>().map_err(|e| {
             ModelError::new(ErrorKind::UnknownName, file_loc(&ex.file), e.to_string())
@@ -175,11 +205,11 @@ pub fn run_controlled(
         dt_out: ex.dt_out,
         ..SimOverrides::default()
     };
-    let mut opts = solver_options(&model, &sys, &overrides)
+    let mut opts = solver_options(model, sys, &overrides)
         .map_err(|e| ModelError::new(ErrorKind::NonPhysical, file_loc(&ex.file), e.0))?;
     opts.cancel = control.cancel.clone();
     if matches!(ex.kind, Kind::Time) {
-        crate::sim::limits::check_result_size(&sys, &opts)
+        crate::sim::limits::check_result_size(sys, &opts)
             .map_err(|m| ModelError::new(ErrorKind::NonPhysical, file_loc(&ex.file), m))?;
     }
     let mut result = ExperimentResult {
@@ -195,14 +225,14 @@ pub fn run_controlled(
     match &ex.kind {
         Kind::Time => {
             let mut sim = match progress {
-                Some(hook) => crate::sim::simulate_with_progress(&sys, sys.x0(), &opts, hook),
-                None => simulate(&sys, &opts),
+                Some(hook) => crate::sim::simulate_with_progress(sys, sys.x0(), &opts, hook),
+                None => simulate(sys, &opts),
             };
             if let Some(e) = &sim.error {
                 result.error = Some(e.to_string());
             }
             if let Some(v) = &ex.verify {
-                result.verify = crate::verify::annotate(&sys, &opts, &mut sim, v).ok();
+                result.verify = crate::verify::annotate(sys, &opts, &mut sim, v).ok();
             }
             if !ex.columns.is_empty() {
                 let mut idx = Vec::new();
@@ -258,8 +288,8 @@ pub fn run_controlled(
                 f_max: *f_max,
                 points: *points,
             };
-            let out = analysis::find_operating_point(&sys, &req, &opts)
-                .and_then(|op| analysis::frequency_response(&sys, op.t, &op.x, &freq))
+            let out = analysis::find_operating_point(sys, &req, &opts)
+                .and_then(|op| analysis::frequency_response(sys, op.t, &op.x, &freq))
                 .map(|fa| fa.response);
             match out {
                 Ok(fr) => {

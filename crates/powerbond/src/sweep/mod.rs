@@ -86,9 +86,9 @@ pub use columns::{metric_columns, metric_unit, si_unit};
 pub use plan::{parse_shard, parse_vary, resolve, Dist, Plan, Values, Vary};
 pub use table::{merge, Merged, Table};
 
-use crate::experiment::{Experiment, ModelSource};
+use crate::experiment::{Experiment, Kind, ModelSource};
 use crate::model::ModelError;
-use run::{run_one, Ctx, FixedSource, Row};
+use run::{run_one, Ctx, FixedSource, Reuse, Row, Worker};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -142,6 +142,57 @@ fn fnv1a(bytes: &[u8]) -> u64 {
         h = h.wrapping_mul(0x0100_0000_01b3);
     }
     h
+}
+
+/// Most values of a varied parameter [`classify`] compiles the model at.
+const PROBES: usize = 5;
+
+/// Per varied parameter of `plan`: whether it is structural. The model (`spec`, with the
+/// sweep's fixed overrides) is compiled at up to [`PROBES`] of the parameter's planned
+/// values (the smallest, the largest and quantiles between; the other varied parameters
+/// at their values in run 0) and the compiled systems are compared
+/// ([`crate::compile::System::structure_fingerprint`]): a parameter is structural when
+/// they differ. A value at which the model cannot be built or compiled proves nothing
+/// (that run fails on its own) and is left out.
+fn classify(ex: &Experiment, spec: &crate::spec::ModelSpec, plan: &Plan) -> Vec<bool> {
+    let base = plan.values(0);
+    (0..plan.vary.len())
+        .map(|k| {
+            let mut vals: Vec<f64> = (0..plan.total).map(|r| plan.values(r)[k]).collect();
+            vals.sort_by(f64::total_cmp);
+            vals.dedup_by(|a, b| a.to_bits() == b.to_bits());
+            let probes: Vec<f64> = if vals.len() <= PROBES {
+                vals
+            } else {
+                let mut p: Vec<f64> = (0..PROBES)
+                    .map(|q| vals[q * (vals.len() - 1) / (PROBES - 1)])
+                    .collect();
+                p.dedup_by(|a, b| a.to_bits() == b.to_bits());
+                p
+            };
+            let mut first: Option<String> = None;
+            for x in probes {
+                let mut s = spec.clone();
+                for (j, v) in plan.vary.iter().enumerate() {
+                    let at = if j == k { x } else { base[j] };
+                    s.set(&v.name, &plan::value_text(at, &v.unit));
+                }
+                let Ok(model) = crate::model::build(&s) else {
+                    continue;
+                };
+                let Ok(sys) = crate::experiment::compile_for(ex, &model) else {
+                    continue;
+                };
+                let f = sys.structure_fingerprint();
+                match &first {
+                    None => first = Some(f),
+                    Some(g) if *g != f => return true,
+                    Some(_) => {}
+                }
+            }
+            false
+        })
+        .collect()
 }
 
 /// Most parallel runs per core of a sweep ([`Sweep::threads`]).
@@ -267,6 +318,7 @@ pub struct Sweep {
     /// The shard run, if any.
     pub shard: Option<(usize, usize)>,
     header: String,
+    reuse: Option<Reuse>,
 }
 
 impl Sweep {
@@ -317,6 +369,17 @@ impl Sweep {
             }
         }
         let params: Vec<String> = plan.vary.iter().map(|v| v.name.clone()).collect();
+        let reuse = match ex.kind {
+            Kind::Time | Kind::Frequency { .. } => {
+                let mut spec = mspec.clone();
+                for (k, v) in &base_set {
+                    spec.set(k, v);
+                }
+                let structural = classify(ex, &spec, &plan);
+                Some(Reuse { spec, structural })
+            }
+            Kind::Band(_) | Kind::Ilc(_) => None,
+        };
         let metrics = metric_columns(ex);
         let units: Vec<String> = params
             .iter()
@@ -423,7 +486,26 @@ impl Sweep {
             id,
             shard: spec.shard,
             header,
+            reuse,
         })
+    }
+
+    /// The varied parameters (in [`Sweep::params`] order) whose values change the compiled
+    /// system's structure: a run with a new value of one of them compiles the model, once
+    /// per distinct value and thread; the others are set on a compiled system
+    /// ([`crate::compile::System::set_param_values`]). Empty for band and ILC experiments,
+    /// whose runs build their own models.
+    pub fn structural_params(&self) -> Vec<String> {
+        match &self.reuse {
+            Some(r) => self
+                .params
+                .iter()
+                .zip(&r.structural)
+                .filter(|(_, s)| **s)
+                .map(|(p, _)| p.clone())
+                .collect(),
+            None => Vec::new(),
+        }
     }
 
     /// The experiment.
@@ -529,6 +611,7 @@ impl Sweep {
             runs_dir: opts.runs_dir.clone(),
             width: format!("{}", self.plan.total.saturating_sub(1)).len(),
             cancel: opts.cancel.clone(),
+            reuse: self.reuse.as_ref(),
         };
         let cancelled = || {
             opts.cancel
@@ -544,18 +627,21 @@ impl Sweep {
             for _ in 0..threads {
                 let tx = tx.clone();
                 let (ctx, next, indices) = (&ctx, &next, &indices);
-                scope.spawn(move || loop {
-                    if cancelled() {
-                        break;
-                    }
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(&r) = indices.get(k) else { break };
-                    let res = run_one(ctx, r);
-                    let stop = res.is_err();
-                    if tx.send(res).is_err() || stop {
-                        // An I/O error: stop handing out runs.
-                        next.store(usize::MAX / 2, Ordering::Relaxed);
-                        break;
+                scope.spawn(move || {
+                    let mut worker = Worker::default();
+                    loop {
+                        if cancelled() {
+                            break;
+                        }
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(&r) = indices.get(k) else { break };
+                        let res = run_one(ctx, &mut worker, r);
+                        let stop = res.is_err();
+                        if tx.send(res).is_err() || stop {
+                            // An I/O error: stop handing out runs.
+                            next.store(usize::MAX / 2, Ordering::Relaxed);
+                            break;
+                        }
                     }
                 });
             }

@@ -3,8 +3,11 @@
 use super::plan::{value_text, Plan};
 use super::table::field;
 use super::SweepError;
+use crate::compile::System;
 use crate::experiment::{self, Experiment, ModelSource};
 use crate::model::ModelError;
+use crate::spec::ModelSpec;
+use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -39,6 +42,88 @@ pub(super) struct Ctx<'a> {
     pub(super) runs_dir: Option<PathBuf>,
     pub(super) width: usize,
     pub(super) cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    /// Compile once, run many: `None` when every run reads, builds and compiles the model
+    /// itself (band and ILC experiments).
+    pub(super) reuse: Option<&'a Reuse>,
+}
+
+/// What a sweep needs to run its model without compiling it for every run: the model
+/// file read once, and which varied parameters change the compiled system's structure.
+pub(super) struct Reuse {
+    /// The model as read, with the experiment's `[set]` and the sweep's `--set` applied.
+    pub(super) spec: ModelSpec,
+    /// Per varied parameter (in [`Plan::vary`] order): whether its value changes the
+    /// compiled system beyond its parameter values (a run with a new value of it
+    /// compiles; one compile per distinct value and thread).
+    pub(super) structural: Vec<bool>,
+}
+
+/// A worker thread's compiled systems (a [`System`] is not `Sync`: one per thread), by
+/// the bits of the structural parameters' values.
+#[derive(Default)]
+pub(super) struct Worker {
+    cache: HashMap<Vec<u64>, System>,
+}
+
+/// Run the experiment of `ctx` with the varied values `varied` (`--set` pairs) and their
+/// SI values `si` on a cached compiled system when there is one for the values of the
+/// structural parameters: the model is still built for every run (it checks the values
+/// as a model file's values are checked and evaluates them with their units, like
+/// `--set`), but only compiled for a new structure.
+fn run_reusing(
+    ctx: &Ctx<'_>,
+    reuse: &Reuse,
+    worker: &mut Worker,
+    varied: &[(String, String)],
+    si: &[f64],
+    control: &experiment::RunControl<'_>,
+) -> Result<experiment::ExperimentResult, ModelError> {
+    let start = std::time::Instant::now();
+    let mut spec = reuse.spec.clone();
+    for (k, v) in varied {
+        spec.set(k, v);
+    }
+    let model = crate::model::build(&spec)?;
+    // A parameter at zero may change the causality a compile chooses (a linear R of
+    // zero resistance sets the effort) or be refused by it: such a run compiles afresh.
+    let at_zero = si
+        .iter()
+        .zip(&reuse.structural)
+        .any(|(v, s)| !s && v.abs() < f64::MIN_POSITIVE);
+    let key: Vec<u64> = si
+        .iter()
+        .zip(&reuse.structural)
+        .filter(|(_, s)| **s)
+        .map(|(v, _)| v.to_bits())
+        .collect();
+    let mut result = if at_zero {
+        let sys = experiment::compile_for(ctx.ex, &model)?;
+        experiment::run_compiled(ctx.ex, &model, &sys, control)?
+    } else {
+        if let Some(sys) = worker.cache.get_mut(&key) {
+            let values: Vec<f64> = model.params.iter().map(|p| p.value).collect();
+            sys.set_param_values(&values).map_err(|e| {
+                ModelError::new(
+                    crate::model::ErrorKind::Expression,
+                    crate::graph::Loc::default(),
+                    e.to_string(),
+                )
+            })?;
+        } else {
+            let sys = experiment::compile_for(ctx.ex, &model)?;
+            worker.cache.insert(key.clone(), sys);
+        }
+        let sys = worker.cache.get(&key).ok_or_else(|| {
+            ModelError::new(
+                crate::model::ErrorKind::Expression,
+                crate::graph::Loc::default(),
+                "internal error: the compiled system of the run is missing",
+            )
+        })?;
+        experiment::run_compiled(ctx.ex, &model, sys, control)?
+    };
+    result.seconds = start.elapsed().as_secs_f64();
+    Ok(result)
 }
 
 impl Ctx<'_> {
@@ -108,15 +193,23 @@ impl Ctx<'_> {
 }
 
 /// Run `r` and format its table row; only I/O errors are errors.
-pub(super) fn run_one(ctx: &Ctx<'_>, r: usize) -> Result<Row, SweepError> {
+pub(super) fn run_one(ctx: &Ctx<'_>, worker: &mut Worker, r: usize) -> Result<Row, SweepError> {
     let (set, si) = ctx.values(r);
     let control = experiment::RunControl {
         progress: None,
         cancel: ctx.cancel.clone(),
     };
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        experiment::run_controlled(ctx.ex, ctx.source, &set, &control)
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match ctx.reuse {
+        Some(reuse) => {
+            let varied = &set[ctx.base_set.len()..];
+            run_reusing(ctx, reuse, worker, varied, &si, &control)
+        }
+        None => experiment::run_controlled(ctx.ex, ctx.source, &set, &control),
     }));
+    if outcome.is_err() {
+        // a system left half-changed by a panic is not used again
+        worker.cache.clear();
+    }
     let mut interrupted = false;
     let mut message = String::new();
     let mut cells = vec![(String::new(), String::new()); ctx.n_metrics];

@@ -301,6 +301,18 @@ impl Table {
             .collect()
     }
 
+    /// A column as text, its quotes removed (empty strings where a row is short): the
+    /// `status` and `message` columns.
+    pub fn column_text(&self, name: &str) -> Vec<String> {
+        let Some(k) = self.columns.iter().position(|c| c == name) else {
+            return Vec::new();
+        };
+        self.rows
+            .iter()
+            .map(|(_, l)| split_csv(l).get(k).cloned().unwrap_or_default())
+            .collect()
+    }
+
     /// The unit of a parameter from the `# units:` line ("-" when the table does not say).
     pub fn unit(&self, param: &str) -> String {
         self.unit_in("units", param).unwrap_or_else(|| "-".into())

@@ -9,7 +9,7 @@ use super::{CompileError, CompileOptions, DerivUnknown, StateDef};
 use crate::causality::{CausalityResult, EffortSetter, StorageCausality};
 use crate::expr::print::{to_latex, to_text};
 use crate::expr::tape::Tape;
-use crate::expr::{Pool, Var, E};
+use crate::expr::{Node, Pool, Var, E};
 use crate::graph::{Atol, ElementKind, Model, RLaw, StorageLaw};
 use std::cell::RefCell;
 
@@ -337,6 +337,103 @@ impl System {
         self.derived[i] = None; // an explicit value overrides a formula
         self.apply_params();
         Ok(())
+    }
+
+    /// Give every parameter a new SI value at once (`values[i]` for
+    /// [`System::param_names`]`[i]`) and re-run the parameter prologue once: derived
+    /// parameters keep their formulas (their entries in `values` are only starting values)
+    /// and follow, as do the initial state and the tapes' parameter-only values. The system
+    /// is then the one [`crate::compile::compile`] gives for a model with these values, when
+    /// the values change nothing of its structure (see [`System::structure_fingerprint`]).
+    /// Fails, changing nothing, when `values` does not have one entry per parameter.
+    pub fn set_param_values(&mut self, values: &[f64]) -> Result<(), UnknownParam> {
+        if values.len() != self.params.len() {
+            return Err(UnknownParam {
+                name: format!("{} values", values.len()),
+                known: self.param_names.join(", "),
+            });
+        }
+        self.params.copy_from_slice(values);
+        self.apply_params();
+        Ok(())
+    }
+
+    /// A text that is equal for two systems of one model exactly when they differ at most
+    /// in their parameter values: the expressions of the derivatives, outputs, switching
+    /// functions, time events, initial states, nominal rules and derived parameters (each
+    /// as a hash of its tree, with every constant folded in while compiling, whatever the
+    /// order in which the nodes were made), the names of the states, outputs and
+    /// parameters, the Jacobian pattern and the causality report. A sweep compiles its
+    /// model at a few values of a varied parameter and compares these to decide whether
+    /// [`System::set_param_values`] may stand in for a new compile (the parameter is then
+    /// non-structural).
+    pub fn structure_fingerprint(&self) -> String {
+        use std::hash::{Hash, Hasher};
+        // a hash per node, children first (the arena holds children before parents)
+        let pool = &self.pool;
+        let mut h: Vec<u64> = Vec::with_capacity(pool.len());
+        let at = |h: &Vec<u64>, e: E| h.get(e.index()).copied().unwrap_or(u64::MAX);
+        for i in 0..pool.len() {
+            let mut s = std::collections::hash_map::DefaultHasher::new();
+            let node = pool.node(E(i as u32));
+            std::mem::discriminant(&node).hash(&mut s);
+            match node {
+                Node::Const(bits) => bits.hash(&mut s),
+                Node::Var(v) => v.hash(&mut s),
+                Node::Table(t, x) => {
+                    let tab = pool.table(t);
+                    for v in tab.x.iter().chain(&tab.y) {
+                        v.to_bits().hash(&mut s);
+                    }
+                    at(&h, x).hash(&mut s);
+                }
+                Node::F1(f, x) => {
+                    f.hash(&mut s);
+                    at(&h, x).hash(&mut s);
+                }
+                Node::F2(f, x, y) => {
+                    f.hash(&mut s);
+                    at(&h, x).hash(&mut s);
+                    at(&h, y).hash(&mut s);
+                }
+                Node::Add(x, y) | Node::Mul(x, y) | Node::Div(x, y) | Node::Pow(x, y) => {
+                    at(&h, x).hash(&mut s);
+                    at(&h, y).hash(&mut s);
+                }
+                Node::Clamp(x, y, z) | Node::IfPos(x, y, z) => {
+                    at(&h, x).hash(&mut s);
+                    at(&h, y).hash(&mut s);
+                    at(&h, z).hash(&mut s);
+                }
+            }
+            h.push(s.finish());
+        }
+        let list = |es: &[E]| -> Vec<u64> { es.iter().map(|&e| at(&h, e)).collect() };
+        let nominal: Vec<(u64, u64)> = self
+            .nominal
+            .iter()
+            .map(|n| match *n {
+                Nominal::Given(v) => (0, v.to_bits()),
+                Nominal::Slope(d, co) => (at(&h, d), co.to_bits()),
+                Nominal::Unit => (1, 0),
+            })
+            .collect();
+        let derived: Vec<Option<u64>> = self.derived.iter().map(|d| d.map(|e| at(&h, e))).collect();
+        format!(
+            "{:?}|{:?}|{nominal:?}|{:?}|{:?}|{derived:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
+            self.state_names,
+            list(&self.initial),
+            self.t_start.to_bits(),
+            self.param_names,
+            list(&self.rhs),
+            self.jac_pattern,
+            self.output_names,
+            list(&self.outputs),
+            list(&self.roots),
+            list(&self.time_event_exprs),
+            self.monitors,
+            self.report,
+        )
     }
 
     fn apply_params(&mut self) {
