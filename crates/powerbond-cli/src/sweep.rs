@@ -36,8 +36,37 @@ pub struct SweepArgs {
     pub jobs: Option<usize>,
     /// Run only shard I of N (1 <= I <= N): the runs whose index modulo N is I - 1. The
     /// table is then sweep-shard-I-of-N.csv; join the shards with `powerbond merge`.
-    #[arg(long, value_name = "I/N")]
+    /// `auto`: I and N from a Slurm job array's task (SLURM_ARRAY_TASK_ID, _MIN, _COUNT
+    /// or _MAX) or a Kubernetes Indexed Job's pod (JOB_COMPLETION_INDEX and
+    /// POWERBOND_SHARD_COUNT).
+    #[arg(long, value_name = "I/N|auto")]
     pub shard: Option<String>,
+    /// Do not run: write the job files that run this sweep in --shards shards on a
+    /// cluster and merge them into OUT/sweep.csv, into DIR: `slurm` (sweep.sbatch, a job
+    /// array; merge.sbatch; submit.sh) or `k8s` (sweep-job.yaml, an Indexed Job;
+    /// merge-job.yaml; submit-k8s.sh). See docs/sweeps.md.
+    #[arg(long, num_args = 2, value_names = ["slurm|k8s", "DIR"], conflicts_with = "shard")]
+    pub emit: Option<Vec<String>>,
+    /// Shards of --emit (default: 8, at most the number of runs).
+    #[arg(long, value_name = "N", requires = "emit")]
+    pub shards: Option<usize>,
+    /// Container image of --emit k8s (it must hold the powerbond program).
+    #[arg(
+        long,
+        value_name = "IMAGE",
+        default_value = "powerbond:latest",
+        requires = "emit"
+    )]
+    pub image: String,
+    /// Persistent volume claim of --emit k8s, mounted at /work in every pod (the
+    /// experiment, its model and --out are paths relative to it).
+    #[arg(
+        long,
+        value_name = "NAME",
+        default_value = "powerbond-work",
+        requires = "emit"
+    )]
+    pub claim: String,
     /// Output folder for sweep.csv, the plots and the trajectories.
     #[arg(long, short, default_value = "out")]
     pub out: PathBuf,
@@ -116,12 +145,13 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
     for s in &a.set {
         set.push(crate::parse_set(s)?);
     }
-    let shard = a
-        .shard
-        .as_deref()
-        .map(powerbond::sweep::parse_shard)
-        .transpose()
-        .map_err(bad)?;
+    let shard = match a.shard.as_deref().map(str::trim) {
+        Some("auto") => Some(
+            powerbond::sweep::cluster::shard_from_env(&|k| std::env::var(k).ok()).map_err(bad)?,
+        ),
+        Some(s) => Some(powerbond::sweep::parse_shard(s).map_err(bad)?),
+        None => None,
+    };
     if a.jobs == Some(0) {
         return Err(bad("--jobs must be at least 1".into()));
     }
@@ -148,6 +178,9 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
         ..SweepSpec::new(&ex, source.as_ref(), &exp_text)
     })
     .map_err(sweep_failure)?;
+    if let Some(e) = &a.emit {
+        return emit(&a, &sw, e);
+    }
     let indices = sw.indices();
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("creating the output folder {}", a.out.display()))?;
@@ -235,6 +268,124 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
             "{failed} of {rows} runs failed (see the status and message columns of {})",
             file.display()
         )));
+    }
+    Ok(())
+}
+
+/// `powerbond sweep ... --emit slurm|k8s DIR`: the job files of a sharded run of `sw`.
+fn emit(a: &SweepArgs, sw: &Sweep, e: &[String]) -> Result<(), Failure> {
+    use powerbond::sweep::cluster::{k8s_files, slurm_files, ClusterJob};
+    let bad = |m: String| bad_input(anyhow!(m));
+    let (kind, dir) = match e {
+        [k, d] => (k.as_str(), PathBuf::from(d)),
+        _ => return Err(bad("--emit takes a kind (slurm or k8s) and a folder".into())),
+    };
+    let shards = match a.shards {
+        Some(0) => return Err(bad("--shards must be at least 1".into())),
+        Some(n) if n > sw.plan.total => {
+            return Err(bad(format!(
+                "--shards {n}: the sweep has only {} runs",
+                sw.plan.total
+            )))
+        }
+        Some(n) => n,
+        None => sw.plan.total.clamp(1, 8),
+    };
+    let k8s = match kind {
+        "slurm" => false,
+        "k8s" | "kubernetes" => true,
+        k => {
+            return Err(bad(format!(
+                "--emit '{k}': expected slurm or k8s, then a folder"
+            )))
+        }
+    };
+    // The paths as given: Slurm tasks start in this folder (on the cluster's shared file
+    // system), Kubernetes pods in the volume's root; the tables then name the experiment
+    // as a sweep run here does.
+    let path = |p: &Path| -> String { p.display().to_string() };
+    let cwd = std::env::current_dir()
+        .context("finding the current folder")?
+        .display()
+        .to_string();
+    let mut args = vec![path(&a.experiment)];
+    for v in &a.vary {
+        args.extend(["--vary".to_string(), v.clone()]);
+    }
+    if let Some(n) = a.samples {
+        args.extend(["--samples".to_string(), n.to_string()]);
+    }
+    args.extend(["--seed".to_string(), a.seed.to_string()]);
+    for s in &a.set {
+        args.extend(["--set".to_string(), s.clone()]);
+    }
+    if a.trajectories {
+        args.push("--trajectories".into());
+    }
+    match a.verify.as_deref() {
+        Some("") => args.push("--verify".into()),
+        Some(m) => args.push(format!("--verify={m}")),
+        None => {}
+    }
+    if let Some(t) = a.verify_threshold {
+        args.extend(["--verify-threshold".to_string(), t.to_string()]);
+    }
+    let mut merge_args = Vec::new();
+    for p in &a.plot {
+        merge_args.extend(["--plot".to_string(), p.clone()]);
+    }
+    let program = if k8s {
+        "powerbond".to_string()
+    } else {
+        std::env::current_exe()
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|_| "powerbond".into())
+    };
+    let job = ClusterJob {
+        program,
+        sweep_args: args,
+        out: path(&a.out),
+        shards,
+        jobs: a.jobs.unwrap_or(1),
+        merge_args,
+        id: sw.id.clone(),
+    };
+    let files = if k8s {
+        k8s_files(&job, &a.image, &a.claim)
+    } else {
+        let abs = std::path::absolute(&dir).unwrap_or_else(|_| dir.clone());
+        slurm_files(&job, &abs.display().to_string(), &cwd)
+    };
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("creating the folder {}", dir.display()))?;
+    let mut o = format!(
+        "sweep {}: {} runs in {shards} shards; job files for {}:\n",
+        sw.id,
+        sw.plan.total,
+        if k8s { "Kubernetes" } else { "Slurm" }
+    );
+    for (name, text) in &files {
+        let f = dir.join(name);
+        crate::output::save(&f, text.as_bytes())?;
+        if name.ends_with(".sh") {
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::PermissionsExt;
+                std::fs::set_permissions(&f, std::fs::Permissions::from_mode(0o755))
+                    .with_context(|| format!("making {} executable", f.display()))?;
+            }
+        }
+        let _ = writeln!(o, "written {}", f.display());
+    }
+    let submit = dir.join(if k8s { "submit-k8s.sh" } else { "submit.sh" });
+    let _ = writeln!(
+        o,
+        "submit with {} (the merged table: {}/sweep.csv)",
+        submit.display(),
+        job.out
+    );
+    if !a.quiet {
+        std::io::Write::write_all(&mut std::io::stdout().lock(), crate::term(&o).as_bytes())?;
     }
     Ok(())
 }
