@@ -8,6 +8,7 @@
 mod analysis_cmd;
 mod cli_docs;
 mod diagram;
+mod export;
 mod output;
 mod progress;
 mod quick_plot;
@@ -121,6 +122,8 @@ enum Command {
     /// Join the tables of a sharded sweep (`sweep --shard I/N`) into one, sorted by run,
     /// checking they come from the same sweep and that no run is missing.
     Merge(sweep::MergeArgs),
+    /// Export a model as portable C code (see docs/fmi.md).
+    Export(export::ExportArgs),
 }
 
 #[derive(clap::Args)]
@@ -458,6 +461,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Man(a) => cli_docs::man(a)?,
         Command::Sweep(a) => sweep::sweep(a)?,
         Command::Merge(a) => sweep::merge(a)?,
+        Command::Export(a) => export::export(a)?,
         Command::Plot(a) => quick_plot::csv(a)?,
     }
     Ok(())

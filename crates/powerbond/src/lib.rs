@@ -106,6 +106,7 @@ pub mod diagram;
 pub mod dims;
 pub mod error;
 pub mod experiment;
+pub mod export;
 pub mod expr;
 pub mod graph;
 pub mod io;

@@ -24,6 +24,8 @@ pub use error::{compile_error_place, model_loc, CompileError};
 pub(crate) use error::{decl_loc, elements_of_symbol};
 pub use monitor::MonitorInfo;
 pub use output_units::Unit;
+/// What the C and FMU back ends ([`crate::export`]) read of a compiled system.
+pub use system::ExportView;
 pub use system::{CausalReport, EnergyColumns, LoopInfo, StrokeInfo, System, TapeSizes};
 
 use crate::causality::{self, CausalBond, CausalNode, EffortSetter, NodeKind, RPreference};

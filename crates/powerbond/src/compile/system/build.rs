@@ -377,6 +377,13 @@ pub(crate) fn build(
         initial_mismatches: Vec::new(),
         stored_energy0: 0.0,
         monitors,
+        loop_residuals: newton.iter().flat_map(|l| l.residuals.clone()).collect(),
+        loop_elements: {
+            let mut e: Vec<String> = newton.iter().flat_map(|l| l.elements.clone()).collect();
+            e.sort();
+            e.dedup();
+            e
+        },
         pool,
     };
     sys.apply_params();

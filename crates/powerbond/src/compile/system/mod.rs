@@ -163,6 +163,10 @@ pub struct System {
     /// Guard rails (see [`crate::monitor`]); their quantity and limit pairs are the
     /// `monitors` tape.
     monitors: Vec<MonitorInfo>,
+    /// The residuals of the nonlinear loops (unknowns `Var::Loop(k)`), stacked, and the
+    /// loops' elements: kept for the C back end (`export_view.rs`).
+    loop_residuals: Vec<E>,
+    loop_elements: Vec<String>,
     /// Every symbol's value and its law's inputs, for [`System::explain_non_finite`].
     pub(crate) diag: Vec<DiagSym>,
     /// Eliminated storage whose given initial value is not the one used.
@@ -200,7 +204,9 @@ impl std::fmt::Debug for System {
 
 mod build;
 mod describe;
+mod export_view;
 pub(crate) use build::build;
+pub use export_view::ExportView;
 
 /// A parameter name that is not in the model.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
