@@ -6,6 +6,7 @@
 
 pub mod c;
 mod emit;
+pub mod fmu;
 
 use std::path::{Path, PathBuf};
 
@@ -20,6 +21,22 @@ pub enum ExportError {
         /// Where it is used.
         place: String,
     },
+    /// No C compiler could be run to build the FMU's binary.
+    #[error("no C compiler found ('{cc}': {reason}): install one (gcc, clang), set CC, or export with --sources-only")]
+    NoCompiler {
+        /// The compiler tried.
+        cc: String,
+        /// Why it could not run.
+        reason: String,
+    },
+    /// The C compiler failed on the generated code (an internal error of the back end).
+    #[error("internal error: '{cc}' failed on the generated code:\n{stderr}")]
+    Compile {
+        /// The compiler.
+        cc: String,
+        /// Its messages.
+        stderr: String,
+    },
     /// Writing the output failed.
     #[error("cannot write {}: {source}", path.display())]
     Io {
@@ -31,7 +48,7 @@ pub enum ExportError {
 }
 
 impl ExportError {
-    fn io(path: &Path, source: std::io::Error) -> Self {
+    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
         ExportError::Io {
             path: path.to_path_buf(),
             source,

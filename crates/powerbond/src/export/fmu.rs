@@ -1,0 +1,624 @@
+//! Functional Mock-up Units (FMI 2.0, model exchange and co-simulation) from the C back end.
+//!
+//! An FMU is a zip archive with `modelDescription.xml`, the C sources under `sources/`
+//! (the model's [`super::c`] code and an FMI wrapper written here; the FMI declarations the
+//! wrapper needs are written out in it, no Modelica Association header is shipped), the
+//! shared library `binaries/linux64/PREFIX.so` compiled at export with the machine's C
+//! compiler, and the model's TOML under `resources/` for provenance.
+//!
+//! Variables: every parameter (given ones `causality="parameter"`, `variability="tunable"`
+//! with their SI start values; derived ones `calculatedParameter`), the co-simulation
+//! internal step `solver.step` (a tunable parameter, s), the states (`initial="calculated"`,
+//! from the parameters), their derivatives `der(NAME)` and the outputs, with SI units as
+//! `UnitDefinitions`. `ModelStructure` lists the outputs' and derivatives' dependencies on
+//! the states from the expressions and the Jacobian pattern. Event indicators are the
+//! switching functions; time events (sources switching) are announced as
+//! `nextEventTime`. Co-simulation integrates with fixed steps of `solver.step` (RK4 or
+//! linearly implicit Euler) and locates a sign change of a switching function inside a
+//! step by bisection, stepping to just past it.
+
+use super::c::{CCode, CSizes};
+use super::{write_atomic, ExportError};
+use crate::compile::output_units::si_symbol;
+use crate::compile::{System, Unit};
+use crate::expr::Var;
+use crate::graph::Model;
+use crate::units::Dimension;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Which interfaces the FMU provides.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// Model exchange only.
+    ModelExchange,
+    /// Co-simulation only.
+    CoSimulation,
+    /// Both.
+    Both,
+}
+
+/// The fixed-step integrator of co-simulation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CsSolver {
+    /// Classical fourth-order Runge-Kutta.
+    Rk4,
+    /// Linearly implicit Euler with the exact Jacobian.
+    EulerImplicit,
+}
+
+/// Options of [`export_fmu`].
+#[derive(Clone, Debug)]
+pub struct FmuOptions {
+    /// Model exchange, co-simulation or both.
+    pub kind: Kind,
+    /// Default internal step of co-simulation (s); the importer can change it through the
+    /// parameter `solver.step`.
+    pub step: f64,
+    /// Co-simulation integrator.
+    pub solver: CsSolver,
+    /// Do not compile: the FMU carries sources only.
+    pub sources_only: bool,
+    /// The model's file, copied under `resources/` (none for a model built in code).
+    pub model_file: Option<PathBuf>,
+    /// The C compiler (default: `$CC`, else `cc`).
+    pub cc: Option<String>,
+}
+
+impl Default for FmuOptions {
+    fn default() -> Self {
+        FmuOptions {
+            kind: Kind::Both,
+            step: 1e-4,
+            solver: CsSolver::Rk4,
+            sources_only: false,
+            model_file: None,
+            cc: None,
+        }
+    }
+}
+
+/// Text with the five XML special characters escaped (and control characters, which XML
+/// 1.0 cannot carry, as spaces).
+pub fn xml_escape(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            '\'' => o.push_str("&apos;"),
+            '\t' | '\n' | '\r' => o.push(c),
+            c if c.is_control() => o.push(' '),
+            c => o.push(c),
+        }
+    }
+    o
+}
+
+fn fnv(bytes: &[u8], seed: u64) -> u64 {
+    let mut h = 0xcbf29ce484222325u64 ^ seed;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+/// One scalar variable of the description.
+struct Var2 {
+    name: String,
+    description: String,
+    causality: &'static str,
+    variability: &'static str,
+    initial: Option<&'static str>,
+    start: Option<f64>,
+    unit: Option<String>,
+    derivative: Option<usize>,
+}
+
+fn unit_of_dim(d: Option<Dimension>) -> Option<(String, Dimension)> {
+    let d = d?;
+    if d.is_dimensionless() {
+        return None;
+    }
+    Some((si_symbol(d), d))
+}
+
+/// Everything of the FMU but the binary: description and sources.
+pub struct FmuFiles {
+    /// `modelDescription.xml`.
+    pub description: String,
+    /// The model's C code.
+    pub code: CCode,
+    /// The FMI wrapper `sources/fmi2.c`.
+    pub wrapper: String,
+}
+
+/// The model description and sources of an FMI 2.0 FMU.
+pub fn fmu_files(model: &Model, sys: &System, opts: &FmuOptions) -> Result<FmuFiles, ExportError> {
+    let code = super::c::generate(model, sys)?;
+    let v = sys.export_view();
+    let z = code.sizes;
+    let pf = code.prefix.clone();
+    let np = z.params;
+    let n = z.states;
+    let mut vars: Vec<Var2> = Vec::new();
+    let mut units: Vec<(String, Dimension)> = Vec::new();
+    let mut add_unit = |u: Option<(String, Dimension)>| -> Option<String> {
+        let (s, d) = u?;
+        if !units.iter().any(|(a, _)| *a == s) {
+            units.push((s.clone(), d));
+        }
+        Some(s)
+    };
+    for (i, p) in model.params.iter().enumerate() {
+        let derived = v.derived.get(i).is_some_and(|d| d.is_some());
+        vars.push(Var2 {
+            name: p.name.clone(),
+            description: p.description.clone(),
+            causality: if derived {
+                "calculatedParameter"
+            } else {
+                "parameter"
+            },
+            variability: "tunable",
+            initial: Some(if derived { "calculated" } else { "exact" }),
+            start: (!derived).then(|| v.params[i]),
+            unit: add_unit(unit_of_dim(p.dim)),
+            derivative: None,
+        });
+    }
+    let cs = opts.kind != Kind::ModelExchange;
+    // value reference of the internal step (always present: the wrapper is the same)
+    vars.push(Var2 {
+        name: "solver.step".into(),
+        description: "internal fixed step of co-simulation".into(),
+        causality: "parameter",
+        variability: "tunable",
+        initial: Some("exact"),
+        start: Some(opts.step),
+        unit: add_unit(unit_of_dim(Some(Dimension::new(0, 0, 1, 0, 0, 0, 0)))),
+        derivative: None,
+    });
+    let state_base = vars.len();
+    // outputs that are exactly a state of the same name are the state itself
+    let out_is_state: Vec<Option<usize>> = v
+        .outputs
+        .iter()
+        .zip(v.output_names)
+        .map(|(&e, name)| match v.pool.node(e) {
+            crate::expr::Node::Var(Var::State(j)) if v.state_names[j as usize] == *name => {
+                Some(j as usize)
+            }
+            _ => None,
+        })
+        .collect();
+    for (i, s) in v.state_names.iter().enumerate() {
+        let output = out_is_state.contains(&Some(i));
+        vars.push(Var2 {
+            name: s.clone(),
+            description: "state".into(),
+            causality: if output { "output" } else { "local" },
+            variability: "continuous",
+            initial: Some("calculated"),
+            start: None,
+            unit: None,
+            derivative: None,
+        });
+    }
+    let der_base = vars.len();
+    for (i, s) in v.state_names.iter().enumerate() {
+        vars.push(Var2 {
+            name: format!("der({s})"),
+            description: format!("time derivative of {s}"),
+            causality: "local",
+            variability: "continuous",
+            initial: Some("calculated"),
+            start: None,
+            unit: None,
+            derivative: Some(state_base + i + 1),
+        });
+    }
+    let out_base = vars.len();
+    let mut out_index = Vec::new(); // (output k, model-variable index 0-based)
+    let mut taken: std::collections::HashSet<String> =
+        vars.iter().map(|x| x.name.clone()).collect();
+    for (k, name) in v.output_names.iter().enumerate() {
+        if let Some(j) = out_is_state[k] {
+            out_index.push((k, state_base + j));
+            continue;
+        }
+        let mut nm = name.clone();
+        while !taken.insert(nm.clone()) {
+            nm.push_str("_out");
+        }
+        let unit = match sys.output_units().get(k) {
+            Some(Unit::Si { dim, symbol }) => add_unit(Some((symbol.clone(), *dim))),
+            _ => None,
+        };
+        out_index.push((k, vars.len()));
+        vars.push(Var2 {
+            name: nm,
+            description: format!("output {name}"),
+            causality: "output",
+            variability: "continuous",
+            initial: Some("calculated"),
+            start: None,
+            unit,
+            derivative: None,
+        });
+    }
+    let _ = out_base;
+    units.sort_by(|a, b| a.0.cmp(&b.0));
+
+    // dependencies on states
+    let mut pool = v.pool.clone();
+    let loop_cols: Vec<usize> = {
+        let mut c = Vec::new();
+        for &r in v.loop_residuals {
+            c.extend(pool.state_deps(r).into_iter().map(|j| j as usize));
+        }
+        c.sort_unstable();
+        c.dedup();
+        c
+    };
+    let deps_of = |pool: &mut crate::expr::Pool, e| -> Vec<usize> {
+        let vs = pool.vars_of(&[e]);
+        let mut d: Vec<usize> = vs
+            .iter()
+            .filter_map(|w| match w {
+                Var::State(j) => Some(*j as usize),
+                _ => None,
+            })
+            .collect();
+        if vs.iter().any(|w| matches!(w, Var::Loop(_))) {
+            d.extend(&loop_cols);
+        }
+        d.sort_unstable();
+        d.dedup();
+        d
+    };
+    let dep_text = |d: &[usize]| -> String {
+        d.iter()
+            .map(|j| (state_base + j + 1).to_string())
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+
+    let mut x = String::new();
+    let guid_src = format!("{}|{}|{}", code.header, code.source, opts.step);
+    let (h1, h2) = (
+        fnv(guid_src.as_bytes(), 0),
+        fnv(guid_src.as_bytes(), 0x5bd1e995),
+    );
+    let guid = format!(
+        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+        h1 >> 32,
+        (h1 >> 16) & 0xffff,
+        h1 & 0xffff,
+        h2 >> 48,
+        h2 & 0xffff_ffff_ffff
+    );
+    let _ = writeln!(x, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
+    let _ = writeln!(
+        x,
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{}\" guid=\"{guid}\" description=\"{}\" generationTool=\"powerbond {}\" variableNamingConvention=\"flat\" numberOfEventIndicators=\"{}\">",
+        xml_escape(&model.name),
+        xml_escape(&model.description),
+        env!("CARGO_PKG_VERSION"),
+        z.roots
+    );
+    if opts.kind != Kind::CoSimulation {
+        let _ = writeln!(
+            x,
+            "  <ModelExchange modelIdentifier=\"{pf}\" canNotUseMemoryManagementFunctions=\"true\"/>"
+        );
+    }
+    if cs {
+        let _ = writeln!(
+            x,
+            "  <CoSimulation modelIdentifier=\"{pf}\" canHandleVariableCommunicationStepSize=\"true\" canNotUseMemoryManagementFunctions=\"true\"/>"
+        );
+    }
+    if !units.is_empty() {
+        x.push_str("  <UnitDefinitions>\n");
+        for (s, d) in &units {
+            let mut base = String::new();
+            for (k, name) in ["m", "kg", "s", "A", "K", "mol", "cd"].iter().enumerate() {
+                if d.exps[k] != 0 {
+                    let _ = write!(base, " {name}=\"{}\"", d.exps[k]);
+                }
+            }
+            let _ = writeln!(
+                x,
+                "    <Unit name=\"{}\"><BaseUnit{base}/></Unit>",
+                xml_escape(s)
+            );
+        }
+        x.push_str("  </UnitDefinitions>\n");
+    }
+    let sim = &model.sim;
+    let _ = writeln!(
+        x,
+        "  <DefaultExperiment startTime=\"{:?}\" stopTime=\"{:?}\" tolerance=\"{:?}\" stepSize=\"{:?}\"/>",
+        sim.t_start, sim.t_end, sim.rtol, sim.dt_out
+    );
+    x.push_str("  <ModelVariables>\n");
+    for (k, var) in vars.iter().enumerate() {
+        let _ = write!(
+            x,
+            "    <!-- {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{k}\"",
+            k + 1,
+            xml_escape(&var.name)
+        );
+        if !var.description.is_empty() {
+            let _ = write!(x, " description=\"{}\"", xml_escape(&var.description));
+        }
+        let _ = write!(
+            x,
+            " causality=\"{}\" variability=\"{}\"",
+            var.causality, var.variability
+        );
+        if let Some(i) = var.initial {
+            let _ = write!(x, " initial=\"{i}\"");
+        }
+        x.push_str(">\n      <Real");
+        if let Some(u) = &var.unit {
+            let _ = write!(x, " unit=\"{}\"", xml_escape(u));
+        }
+        if let Some(s) = var.start {
+            let _ = write!(x, " start=\"{s:?}\"");
+        }
+        if let Some(d) = var.derivative {
+            let _ = write!(x, " derivative=\"{d}\"");
+        }
+        x.push_str("/>\n    </ScalarVariable>\n");
+    }
+    x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
+    let mut outs: Vec<(usize, Vec<usize>)> = Vec::new();
+    for &(k, idx) in &out_index {
+        let d = deps_of(&mut pool, v.outputs[k]);
+        if !outs.iter().any(|(i, _)| *i == idx) {
+            outs.push((idx, d));
+        }
+    }
+    outs.sort_by_key(|o| o.0);
+    let mut ders: Vec<(usize, Vec<usize>)> = Vec::new();
+    for i in 0..n {
+        let d: Vec<usize> = v
+            .jac_pattern
+            .iter()
+            .filter(|&&(r, _)| r == i)
+            .map(|&(_, c)| c)
+            .collect();
+        let mut d = d;
+        d.sort_unstable();
+        ders.push((der_base + i, d));
+    }
+    if !outs.is_empty() {
+        x.push_str("    <Outputs>\n");
+        for (idx, d) in &outs {
+            let _ = writeln!(
+                x,
+                "      <Unknown index=\"{}\" dependencies=\"{}\"/>",
+                idx + 1,
+                dep_text(d)
+            );
+        }
+        x.push_str("    </Outputs>\n");
+    }
+    if n > 0 {
+        x.push_str("    <Derivatives>\n");
+        for (idx, d) in &ders {
+            let _ = writeln!(
+                x,
+                "      <Unknown index=\"{}\" dependencies=\"{}\"/>",
+                idx + 1,
+                dep_text(d)
+            );
+        }
+        x.push_str("    </Derivatives>\n");
+    }
+    // Initial unknowns: outputs, calculated parameters, states and derivatives (they
+    // depend on the parameters; no dependency list means all of them).
+    let mut init: Vec<usize> = outs.iter().map(|o| o.0).collect();
+    for (k, var) in vars.iter().enumerate() {
+        if var.causality == "calculatedParameter" || (k >= state_base && k < der_base + n) {
+            init.push(k);
+        }
+    }
+    init.sort_unstable();
+    init.dedup();
+    if !init.is_empty() {
+        x.push_str("    <InitialUnknowns>\n");
+        for k in init {
+            let _ = writeln!(x, "      <Unknown index=\"{}\"/>", k + 1);
+        }
+        x.push_str("    </InitialUnknowns>\n");
+    }
+    x.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
+    let _ = np;
+    let nominals = sys.nominals();
+    let wrapper = wrapper_text(
+        &pf, &guid, &z, v.derived, &out_index, state_base, der_base, &nominals, opts,
+    );
+    Ok(FmuFiles {
+        description: x,
+        code,
+        wrapper,
+    })
+}
+
+/// Write an FMU to `out` (a temporary file beside it, renamed at the end: a failure leaves
+/// no partial FMU). Compiles the shared library unless `opts.sources_only`.
+pub fn export_fmu(
+    model: &Model,
+    sys: &System,
+    opts: &FmuOptions,
+    out: &Path,
+) -> Result<(), ExportError> {
+    let files = fmu_files(model, sys, opts)?;
+    let pf = files.code.prefix.clone();
+    let build = tempfile::tempdir().map_err(|e| ExportError::io(out, e))?;
+    let b = build.path();
+    let w = |name: &str, text: &str| -> Result<PathBuf, ExportError> {
+        let p = b.join(name);
+        std::fs::write(&p, text).map_err(|e| ExportError::io(&p, e))?;
+        Ok(p)
+    };
+    w(&format!("{pf}.h"), &files.code.header)?;
+    let src = w(&format!("{pf}.c"), &files.code.source)?;
+    let wrap = w("fmi2.c", &files.wrapper)?;
+    let mut entries: Vec<(String, Vec<u8>)> = vec![
+        (
+            "modelDescription.xml".into(),
+            files.description.clone().into_bytes(),
+        ),
+        (
+            format!("sources/{pf}.h"),
+            files.code.header.clone().into_bytes(),
+        ),
+        (
+            format!("sources/{pf}.c"),
+            files.code.source.clone().into_bytes(),
+        ),
+        ("sources/fmi2.c".into(), files.wrapper.clone().into_bytes()),
+    ];
+    if let Some(f) = &opts.model_file {
+        let bytes = std::fs::read(f).map_err(|e| ExportError::io(f, e))?;
+        let name = f
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "model.toml".into());
+        entries.push((format!("resources/{name}"), bytes));
+    }
+    if !opts.sources_only {
+        let cc = opts
+            .cc
+            .clone()
+            .or_else(|| std::env::var("CC").ok())
+            .unwrap_or_else(|| "cc".into());
+        let so = b.join(format!("{pf}.so"));
+        let res = std::process::Command::new(&cc)
+            .args(["-std=c99", "-O2", "-fPIC", "-shared", "-o"])
+            .arg(&so)
+            .arg(&wrap)
+            .arg(&src)
+            .arg("-lm")
+            .output();
+        let res = match res {
+            Ok(r) => r,
+            Err(e) => {
+                return Err(ExportError::NoCompiler {
+                    cc,
+                    reason: e.to_string(),
+                })
+            }
+        };
+        if !res.status.success() {
+            return Err(ExportError::Compile {
+                cc,
+                stderr: String::from_utf8_lossy(&res.stderr).into_owned(),
+            });
+        }
+        let bytes = std::fs::read(&so).map_err(|e| ExportError::io(&so, e))?;
+        entries.push((format!("binaries/linux64/{pf}.so"), bytes));
+    }
+    // the archive
+    let mut buf = std::io::Cursor::new(Vec::new());
+    {
+        use std::io::Write as _;
+        let mut zw = zip::ZipWriter::new(&mut buf);
+        let o = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .last_modified_time(zip::DateTime::default());
+        for (name, bytes) in &entries {
+            zw.start_file(name.as_str(), o)
+                .map_err(|e| ExportError::io(out, std::io::Error::other(e)))?;
+            zw.write_all(bytes).map_err(|e| ExportError::io(out, e))?;
+        }
+        zw.finish()
+            .map_err(|e| ExportError::io(out, std::io::Error::other(e)))?;
+    }
+    write_atomic(out, buf.get_ref())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn wrapper_text(
+    pf: &str,
+    guid: &str,
+    z: &CSizes,
+    derived: &[Option<crate::expr::E>],
+    out_index: &[(usize, usize)],
+    state_base: usize,
+    der_base: usize,
+    nominals: &[f64],
+    opts: &FmuOptions,
+) -> String {
+    let np = z.params;
+    let n = z.states;
+    let nvars = out_index
+        .iter()
+        .map(|o| o.1 + 1)
+        .max()
+        .unwrap_or(0)
+        .max(der_base + n);
+    // kind of each value reference: 0 given parameter, 1 derived parameter, 2 step,
+    // 3 state, 4 derivative, 5 output; and its index
+    let mut kind = vec![0usize; nvars];
+    let mut index = vec![0usize; nvars];
+    for i in 0..np {
+        kind[i] = if derived.get(i).is_some_and(|d| d.is_some()) {
+            1
+        } else {
+            0
+        };
+        index[i] = i;
+    }
+    kind[np] = 2;
+    for i in 0..n {
+        kind[state_base + i] = 3;
+        index[state_base + i] = i;
+        kind[der_base + i] = 4;
+        index[der_base + i] = i;
+    }
+    for &(k, idx) in out_index {
+        if kind[idx] != 3 {
+            kind[idx] = 5;
+            index[idx] = k;
+        }
+    }
+    let ints = |v: &[usize]| {
+        v.iter()
+            .map(|a| a.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let noms = if nominals.is_empty() {
+        "1.0".to_string()
+    } else {
+        nominals
+            .iter()
+            .map(|&v| super::emit::lit(v))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let stepper = match opts.solver {
+        CsSolver::Rk4 => "step_rk4",
+        CsSolver::EulerImplicit => "step_euler_implicit",
+    };
+    FMI2_TEMPLATE
+        .replace("@PF@", pf)
+        .replace("@GUID@", guid)
+        .replace("@NVARS@", &nvars.to_string())
+        .replace("@KIND@", &ints(&kind))
+        .replace("@INDEX@", &ints(&index))
+        .replace("@NOMINALS@", &noms)
+        .replace("@STEP_VR@", &np.to_string())
+        .replace("@STEP@", &super::emit::lit(opts.step))
+        .replace("@STEPPER@", stepper)
+}
+
+const FMI2_TEMPLATE: &str = include_str!("fmi2.c.in");
