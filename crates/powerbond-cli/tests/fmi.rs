@@ -389,3 +389,39 @@ fn fmus_pass_fmpy_validation_and_reproduce_powerbond() {
         failures.join("\n")
     );
 }
+
+/// Refusals: exit 2 and the reason, and no file left behind.
+#[test]
+fn export_refusals_leave_no_partial_output() {
+    let d = common::temp_dir("fmi-refuse");
+    let model = root().join("examples/verification/rc_discharge.toml");
+    let fmu = d.join("m.fmu");
+    let run = |extra: &[&str], env: Option<(&str, &str)>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_powerbond"));
+        c.args(["export", "fmu"])
+            .arg(&model)
+            .arg("--out")
+            .arg(&fmu)
+            .args(extra);
+        if let Some((k, v)) = env {
+            c.env(k, v);
+        }
+        c.output().unwrap()
+    };
+    let o = run(&["--fmi", "3"], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("only FMI 2.0"));
+    assert!(!fmu.exists());
+    let o = run(&["--step", "0"], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!fmu.exists());
+    // no C compiler: a clear error (not bad input: exit 1), and no FMU
+    let o = run(&[], Some(("CC", "/nonexistent/cc")));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no C compiler found"));
+    assert!(!fmu.exists());
+    // ... while --sources-only needs none
+    let o = run(&["--sources-only"], Some(("CC", "/nonexistent/cc")));
+    assert!(o.status.success());
+    assert!(fmu.exists());
+}
