@@ -6,34 +6,6 @@ use powerbond::diagram as d;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Output format of `powerbond diagram`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Format {
-    /// Scalable vector graphics, laid out and drawn by powerbond.
-    Svg,
-    /// Graphviz DOT, to lay out with `dot -Tsvg` (or any Graphviz tool).
-    Dot,
-}
-
-/// What the nodes of the drawing are.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Level {
-    /// Every element and junction of the expanded (flat) bond graph.
-    Flat,
-    /// One node per component instance (and per element written outside components);
-    /// only the bonds between them are drawn.
-    Components,
-}
-
-/// Direction of the power flow in the drawing.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Direction {
-    /// Left to right.
-    Lr,
-    /// Top to bottom.
-    Tb,
-}
-
 /// Arguments of `powerbond diagram`.
 #[derive(clap::Args)]
 pub struct DiagramArgs {
@@ -42,15 +14,22 @@ pub struct DiagramArgs {
     /// File to write (default: standard output).
     #[arg(long, short)]
     out: Option<PathBuf>,
-    /// Output format; default: from the extension of --out (.dot or .gv: dot), else svg.
-    #[arg(long, value_enum)]
-    format: Option<Format>,
-    /// Flat bond graph (every element and junction) or one node per component instance.
-    #[arg(long, value_enum, default_value = "flat")]
-    level: Level,
-    /// Direction of the layers (the power flow) in the drawing.
-    #[arg(long, value_enum, default_value = "lr")]
-    direction: Direction,
+    /// Output format, svg or dot; default: from the extension of --out (.dot or .gv:
+    /// dot), else svg.
+    #[arg(long)]
+    format: Option<d::Format>,
+    /// flat (every element and junction) or components (one node per component
+    /// instance).
+    #[arg(long, default_value = "flat")]
+    level: d::Level,
+    /// With --level components: open this component or submodel instance (its elements
+    /// drawn one by one, its inner instances one node each); repeatable
+    /// (`--expand axis --expand axis.valve`).
+    #[arg(long, value_name = "NAME")]
+    expand: Vec<String>,
+    /// Direction of the layers (the power flow) in the drawing: lr or tb.
+    #[arg(long, default_value = "lr")]
+    direction: d::Direction,
     /// Override a parameter: NAME=VALUE (the drawing itself does not depend on values,
     /// but causality can: a parameter switches a law).
     #[arg(long = "set", value_name = "NAME=VALUE")]
@@ -70,32 +49,18 @@ pub fn diagram(a: DiagramArgs) -> Result<(), Failure> {
     let model = powerbond::model::build(&spec).map_err(failure)?;
     let sys = compile_model(&model, false)?;
     let format = a.format.unwrap_or_else(|| match &a.out {
-        Some(p) if has_ext(p, &["dot", "gv"]) => Format::Dot,
-        _ => Format::Svg,
+        Some(p) if has_ext(p, &["dot", "gv"]) => d::Format::Dot,
+        _ => d::Format::Svg,
     });
-    let text = d::diagram(
-        &spec,
-        &model,
-        &sys.report,
-        match a.level {
-            Level::Flat => d::Level::Flat,
-            Level::Components => d::Level::Components,
-        },
-        match a.direction {
-            Direction::Lr => d::Direction::Lr,
-            Direction::Tb => d::Direction::Tb,
-        },
-        match format {
-            Format::Svg => d::Format::Svg,
-            Format::Dot => d::Format::Dot,
-        },
-    )
-    // A failed layout is an internal problem (exit 1), as before; a graph too large for
-    // the SVG layout is bad input (exit 2).
-    .map_err(|e| match e {
-        d::DiagramError::TooLarge { .. } => crate::bad_input(e),
-        e => Failure::from(anyhow::Error::from(e)),
-    })?;
+    let text = d::diagram(&spec, &model, &sys.report, a.level, a.direction, format)
+        // A failed layout is an internal problem (exit 1), as before; a graph too large for
+        // the SVG layout is bad input (exit 2).
+        .map_err(|e| match e {
+            d::DiagramError::TooLarge { .. } | d::DiagramError::UnknownInstance { .. } => {
+                crate::bad_input(e)
+            }
+            e => Failure::from(anyhow::Error::from(e)),
+        })?;
     match &a.out {
         Some(p) => crate::output::save(p, text.as_bytes())?,
         None => std::io::stdout().lock().write_all(text.as_bytes())?,

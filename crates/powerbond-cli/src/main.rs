@@ -13,6 +13,7 @@ mod progress;
 mod quick_plot;
 mod runner;
 mod signals;
+mod submodels;
 mod sweep;
 
 use clap::{Parser, Subcommand};
@@ -393,6 +394,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 tnames(sys.state_names())
             )?;
             writeln!(o, "  outputs: {}", tnames(sys.output_names()))?;
+            write!(o, "{}", term(&submodels::hierarchy(&file)))?;
             for m in sys.initial_mismatches() {
                 writeln!(o, "  warning: initial value: {}", term(&m.to_string()))?;
             }
@@ -445,8 +447,11 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Components { name, markdown } => {
             let text = match name {
                 _ if markdown => powerbond::components::catalogue_markdown(),
-                None => components_list(),
-                Some(n) => components_help(&n)?,
+                None => components_list() + &submodels::listing(),
+                Some(n) => match submodels::help(&n) {
+                    Some(r) => r?,
+                    None => components_help(&n)?,
+                },
             };
             std::io::stdout().lock().write_all(text.as_bytes())?;
         }

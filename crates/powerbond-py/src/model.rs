@@ -398,33 +398,10 @@ impl Model {
     #[pyo3(signature = (level = "flat", direction = "lr", format = "svg"))]
     fn diagram(&self, level: &str, direction: &str, format: &str) -> PyResult<String> {
         use powerbond::diagram as d;
-        let level = match level {
-            "flat" => d::Level::Flat,
-            "components" => d::Level::Components,
-            _ => {
-                return Err(PyValueError::new_err(format!(
-                    "level '{level}': expected \"flat\" or \"components\""
-                )))
-            }
-        };
-        let direction = match direction {
-            "lr" => d::Direction::Lr,
-            "tb" => d::Direction::Tb,
-            _ => {
-                return Err(PyValueError::new_err(format!(
-                    "direction '{direction}': expected \"lr\" or \"tb\""
-                )))
-            }
-        };
-        let format = match format {
-            "svg" => d::Format::Svg,
-            "dot" => d::Format::Dot,
-            _ => {
-                return Err(PyValueError::new_err(format!(
-                    "format '{format}': expected \"svg\" or \"dot\""
-                )))
-            }
-        };
+        let bad = |e: d::ParseOptionError| PyValueError::new_err(e.to_string());
+        let level: d::Level = level.parse().map_err(bad)?;
+        let direction: d::Direction = direction.parse().map_err(bad)?;
+        let format: d::Format = format.parse().map_err(bad)?;
         let sys = lock(&self.sys);
         d::diagram(
             &self.spec,

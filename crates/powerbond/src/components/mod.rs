@@ -349,7 +349,10 @@ pub fn expand_all(spec: &mut ModelSpec) -> Result<(), ModelError> {
                 ),
             ));
         };
-        if inst.name.contains('.') || spec.elements.iter().any(|e| e.name == inst.name) {
+        // a dotted name is an instance inside a submodel (qualified by the reader)
+        if (inst.name.contains('.') && inst.component.is_none())
+            || spec.elements.iter().any(|e| e.name == inst.name)
+        {
             return Err(ModelError::new(
                 ErrorKind::Duplicate,
                 iloc,

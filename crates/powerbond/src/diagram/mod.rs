@@ -17,20 +17,15 @@
 //! - storage elements in derivative causality are filled orange, elements of algebraic
 //!   loops are filled violet.
 //!
-//! One idea drawn whole (graph, DOT writer, SVG renderer, legend), hence a little over the
-//! usual file length.
+//! The graphs and the DOT writer are here; the SVG renderer and its legend in `svg`.
 
 use crate::compile::CausalReport;
 use crate::graph::Model;
 use crate::model::ModelSpec;
-use layout::core::base::Orientation;
-use layout::core::format::{ClipHandle, RenderBackend};
-use layout::core::geometry::Point;
-use layout::core::style::StyleAttr;
-use layout::std_shapes::shapes::{Arrow, Element, ShapeKind};
-use layout::topo::layout::VisualGraph;
 use std::collections::HashMap;
 use std::fmt::Write as _;
+
+mod svg;
 
 /// Output format of a drawing.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -60,9 +55,88 @@ pub enum Direction {
     Tb,
 }
 
+/// A word that names no [`Format`], [`Level`] or [`Direction`]; the message lists the
+/// words accepted (`level 'flt': expected "flat" or "components"`).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{what} '{given}': expected {expected}")]
+pub struct ParseOptionError {
+    /// Which option (`level`, `direction`, `format`).
+    pub what: &'static str,
+    /// The word given.
+    pub given: String,
+    /// The words accepted, quoted.
+    pub expected: &'static str,
+}
+
+fn parse_word<T: Copy>(
+    s: &str,
+    what: &'static str,
+    expected: &'static str,
+    table: &[(&str, T)],
+) -> Result<T, ParseOptionError> {
+    table
+        .iter()
+        .find(|(w, _)| w.eq_ignore_ascii_case(s.trim()))
+        .map(|(_, v)| *v)
+        .ok_or_else(|| ParseOptionError {
+            what,
+            given: s.to_string(),
+            expected,
+        })
+}
+
+impl std::str::FromStr for Format {
+    type Err = ParseOptionError;
+    /// `svg` or `dot` (case ignored).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        parse_word(
+            s,
+            "format",
+            "\"svg\" or \"dot\"",
+            &[("svg", Format::Svg), ("dot", Format::Dot)],
+        )
+    }
+}
+
+impl std::str::FromStr for Level {
+    type Err = ParseOptionError;
+    /// `flat` or `components` (case ignored).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        parse_word(
+            s,
+            "level",
+            "\"flat\" or \"components\"",
+            &[("flat", Level::Flat), ("components", Level::Components)],
+        )
+    }
+}
+
+impl std::str::FromStr for Direction {
+    type Err = ParseOptionError;
+    /// `lr` (left to right) or `tb` (top to bottom), case ignored.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        parse_word(
+            s,
+            "direction",
+            "\"lr\" or \"tb\"",
+            &[("lr", Direction::Lr), ("tb", Direction::Tb)],
+        )
+    }
+}
+
 /// A drawing that could not be made.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DiagramError {
+    /// `--expand` names no instance of the model.
+    #[error(
+        "--expand '{name}': no component or submodel instance of that name (instances: {known})"
+    )]
+    UnknownInstance {
+        /// The name given.
+        name: String,
+        /// The instances of the model.
+        known: String,
+    },
     /// The layout engine failed on this graph (DOT output still works).
     #[error("the layout of {0} failed; `--format dot` writes the graph for Graphviz instead")]
     Layout(String),
@@ -94,9 +168,40 @@ pub fn diagram(
     direction: Direction,
     format: Format,
 ) -> Result<String, DiagramError> {
+    diagram_expanded(spec, model, report, level, &[], direction, format)
+}
+
+/// [`diagram`], with the instances named in `expand` opened at the component level: the
+/// elements of an opened instance are drawn one by one, its inner instances one node
+/// each (`--expand axis`; `--expand axis.valve` opens the inner one). A name that is no
+/// instance of the model is an error.
+pub fn diagram_expanded(
+    spec: &ModelSpec,
+    model: &Model,
+    report: &CausalReport,
+    level: Level,
+    expand: &[String],
+    direction: Direction,
+    format: Format,
+) -> Result<String, DiagramError> {
+    for x in expand {
+        let known = model.elements.iter().any(|e| {
+            e.component
+                .as_deref()
+                .is_some_and(|c| c == x || c.starts_with(&format!("{x}.")))
+        });
+        if !known {
+            let mut names: Vec<&str> = spec.instances.iter().map(|i| i.name.as_str()).collect();
+            names.extend(spec.components.iter().map(|c| c.name.as_str()));
+            return Err(DiagramError::UnknownInstance {
+                name: x.clone(),
+                known: names.join(", "),
+            });
+        }
+    }
     let g = match level {
         Level::Flat => Graph::flat(model, report),
-        Level::Components => Graph::components(spec, model, report),
+        Level::Components => Graph::components(spec, model, report, expand),
     };
     match format {
         Format::Dot => Ok(g.to_dot(direction)),
@@ -206,22 +311,48 @@ impl Graph {
     }
 
     /// One node per component instance and per element outside components.
-    fn components(spec: &ModelSpec, model: &Model, report: &CausalReport) -> Graph {
+    fn components(
+        spec: &ModelSpec,
+        model: &Model,
+        report: &CausalReport,
+        expand: &[String],
+    ) -> Graph {
         let marks = marks(report);
         let mut index: HashMap<String, usize> = HashMap::new();
         let mut nodes: Vec<Node> = Vec::new();
         // Group of each element: its node index.
         let mut group = Vec::with_capacity(model.elements.len());
         for e in &model.elements {
-            let key = e.component.clone().unwrap_or_else(|| e.name.clone());
+            // the instance drawn as one node (None: the element itself)
+            let inst: Option<String> = e.component.as_deref().and_then(|c| {
+                let open = expand
+                    .iter()
+                    .filter(|x| c == x.as_str() || c.starts_with(&format!("{x}.")))
+                    .max_by_key(|x| x.len());
+                match open {
+                    Some(x) if c == x.as_str() => None,
+                    Some(x) => {
+                        let seg = c[x.len() + 1..].split('.').next().unwrap_or("");
+                        Some(format!("{x}.{seg}"))
+                    }
+                    None => Some(c.split('.').next().unwrap_or(c).to_string()),
+                }
+            });
+            let key = inst.clone().unwrap_or_else(|| e.name.clone());
             let k = *index.entry(key.clone()).or_insert_with(|| {
-                let label = match &e.component {
+                let label = match &inst {
                     Some(c) => {
                         let ty = spec
-                            .components
+                            .instances
                             .iter()
                             .find(|x| &x.name == c)
                             .map(|x| x.type_name.as_str())
+                            .or_else(|| {
+                                spec.components
+                                    .iter()
+                                    .find(|x| &x.name == c)
+                                    .map(|x| x.type_name.as_str())
+                            })
                             .unwrap_or("component");
                         format!("{ty}:{c}")
                     }
@@ -229,7 +360,7 @@ impl Graph {
                 };
                 nodes.push(Node {
                     label,
-                    junction: e.component.is_none() && e.kind.is_junction(),
+                    junction: inst.is_none() && e.kind.is_junction(),
                     mark: Mark::default(),
                 });
                 nodes.len() - 1
@@ -340,445 +471,6 @@ impl Graph {
         s.push_str("}\n");
         s
     }
-
-    /// SVG: layered layout by layout-rs, bond-graph glyphs and legend drawn here.
-    fn to_svg(&self, dir: Direction) -> Result<String, DiagramError> {
-        let orientation = match dir {
-            Direction::Lr => Orientation::LeftToRight,
-            Direction::Tb => Orientation::TopToBottom,
-        };
-        let mut vg = VisualGraph::new(orientation);
-        let mut handles = Vec::with_capacity(self.nodes.len());
-        for (k, n) in self.nodes.iter().enumerate() {
-            let look = StyleAttr::new(
-                layout::core::color::Color::fast("black"),
-                1,
-                None,
-                4,
-                FONT_LAYOUT,
-            );
-            let el = Element::create_with_properties(
-                ShapeKind::new_box(&n.label),
-                look,
-                orientation,
-                Point::new(text_width(&n.label, FONT_LABEL) + 16.0, 24.0),
-                format!("n{k}"),
-            );
-            handles.push(vg.add_node(el));
-        }
-        for (k, e) in self.edges.iter().enumerate() {
-            let arrow = Arrow::simple_with_properties(&e.label, format!("e{k}"));
-            vg.add_edge(arrow, handles[e.from], handles[e.to]);
-        }
-        let mut rec = Recorder::default();
-        // layout-rs checks its own invariants with assertions; report a failure of the
-        // layout as an error rather than a crash. The process's panic hook is left alone
-        // (swapping it would be process-wide, racing other threads of a library user):
-        // such a panic's message goes to standard error as any panic's would.
-        let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
-            vg.do_it(false, false, false, &mut rec);
-            rec
-        }));
-        let rec = run.map_err(|_| DiagramError::Layout(self.title.clone()))?;
-        Ok(self.render(&rec))
-    }
-
-    fn render(&self, rec: &Recorder) -> String {
-        // Bounding box of the nodes and bonds.
-        let mut lo = Point::new(f64::INFINITY, f64::INFINITY);
-        let mut hi = Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
-        let mut grow = |p: Point| {
-            lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
-            hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
-        };
-        for (xy, size) in rec.boxes.values() {
-            grow(*xy);
-            grow(xy.add(*size));
-        }
-        for path in rec.paths.values() {
-            for (a, b) in path {
-                grow(*a);
-                grow(*b);
-            }
-        }
-        for (xy, t) in &rec.texts {
-            let w = text_width(t, FONT_LABEL);
-            grow(Point::new(xy.x - w / 2.0, xy.y - FONT_LABEL));
-            grow(Point::new(xy.x + w / 2.0, xy.y + FONT_LABEL));
-        }
-        if !lo.x.is_finite() {
-            lo = Point::new(0.0, 0.0);
-            hi = Point::new(100.0, 50.0);
-        }
-        let margin = 20.0;
-        let legend = Legend::new(self);
-        let shift = Point::new(margin - lo.x, margin + TITLE_H - lo.y);
-        let graph_w = hi.x - lo.x;
-        let width = (graph_w + 2.0 * margin).max(legend.width + 2.0 * margin);
-        let graph_bottom = hi.y - lo.y + margin + TITLE_H;
-        let height = graph_bottom + margin + legend.height + margin;
-
-        let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" \
-             width=\"{width:.0}\" height=\"{height:.0}\" viewBox=\"0 0 {width:.0} {height:.0}\" \
-             font-family=\"DejaVu Sans, Helvetica, Arial, sans-serif\">"
-        );
-        let _ = writeln!(
-            s,
-            "<title>{}</title>\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>",
-            xml(&self.title)
-        );
-        let _ = writeln!(
-            s,
-            "<text x=\"{margin}\" y=\"{:.1}\" font-size=\"15\" font-weight=\"bold\">{}</text>",
-            margin + 12.0,
-            xml(&self.title)
-        );
-        // Bonds first, nodes on top so the bonds end at their frames.
-        s.push_str("<g id=\"bonds\" fill=\"none\" stroke=\"black\" stroke-width=\"1.4\">\n");
-        for (k, e) in self.edges.iter().enumerate() {
-            let Some(path) = rec.paths.get(&k) else {
-                continue;
-            };
-            let path: Vec<(Point, Point)> = path
-                .iter()
-                .map(|(a, b)| (a.add(shift), b.add(shift)))
-                .collect();
-            let (Some(start), Some(end)) = (path.first(), path.last()) else {
-                continue;
-            };
-            if path.len() < 2 {
-                continue;
-            }
-            // Which end of the drawn path is the bond's `from`? (layout-rs may reverse edges
-            // to make the graph acyclic.)
-            let from_c = rec.center(e.from).map(|c| c.add(shift));
-            let to_c = rec.center(e.to).map(|c| c.add(shift));
-            let forward = match (from_c, to_c) {
-                (Some(f), Some(t)) => {
-                    start.0.distance_to(f) + end.1.distance_to(t)
-                        <= start.0.distance_to(t) + end.1.distance_to(f)
-                }
-                _ => true,
-            };
-            // End points and unit directions pointing out of the path at each end.
-            let (p_start, d_start) = (start.0, unit(start.0.sub(start.1)));
-            let (p_end, d_end) = (end.1, unit(end.1.sub(end.0)));
-            let (p_to, d_to, p_from, d_from) = if forward {
-                (p_end, d_end, p_start, d_start)
-            } else {
-                (p_start, d_start, p_end, d_end)
-            };
-            let _ = writeln!(s, "<g class=\"bond\" id=\"bond-{}\">", xml_id(&e.name));
-            let _ = writeln!(s, "<title>{}</title>", xml(&e.name));
-            let _ = write!(
-                s,
-                "<path d=\"M {:.1} {:.1} C {:.1} {:.1}, {:.1} {:.1}, {:.1} {:.1}",
-                path[0].0.x,
-                path[0].0.y,
-                path[0].1.x,
-                path[0].1.y,
-                path[1].0.x,
-                path[1].0.y,
-                path[1].1.x,
-                path[1].1.y
-            );
-            for p in path.iter().skip(2) {
-                let _ = write!(s, " S {:.1} {:.1}, {:.1} {:.1}", p.0.x, p.0.y, p.1.x, p.1.y);
-            }
-            s.push_str("\"/>\n");
-            // Half-arrow at the power target: one barb, on the left of the direction of
-            // travel as seen on the page (above a bond drawn left to right).
-            let n = Point::new(d_to.y, -d_to.x);
-            let barb = p_to.sub(d_to.scale(11.0)).add(n.scale(7.0));
-            let _ = writeln!(
-                s,
-                "<path class=\"half-arrow\" d=\"M {:.1} {:.1} L {:.1} {:.1}\"/>",
-                p_to.x, p_to.y, barb.x, barb.y
-            );
-            // Causal stroke across the bond at the end that receives the effort.
-            if let Some(at_to) = e.stroke_at_to {
-                let (p, d) = if at_to {
-                    (p_to, d_to)
-                } else {
-                    (p_from, d_from)
-                };
-                let n = Point::new(-d.y, d.x);
-                let a = p.add(n.scale(7.0));
-                let b = p.sub(n.scale(7.0));
-                let _ = writeln!(
-                    s,
-                    "<path class=\"causal-stroke\" stroke-width=\"2.2\" d=\"M {:.1} {:.1} L {:.1} {:.1}\"/>",
-                    a.x, a.y, b.x, b.y
-                );
-            }
-            s.push_str("</g>\n");
-        }
-        s.push_str("</g>\n");
-        // Bond labels placed by the layout.
-        if !rec.texts.is_empty() {
-            s.push_str(
-                "<g id=\"bond-labels\" font-size=\"10\" fill=\"#444\" text-anchor=\"middle\">\n",
-            );
-            for (xy, t) in &rec.texts {
-                // Above the bond that passes through the label's place.
-                let p = xy.add(shift).add(Point::new(0.0, -8.0));
-                let _ = writeln!(
-                    s,
-                    "<text x=\"{:.1}\" y=\"{:.1}\" dominant-baseline=\"middle\">{}</text>",
-                    p.x,
-                    p.y,
-                    xml(t)
-                );
-            }
-            s.push_str("</g>\n");
-        }
-        s.push_str("<g id=\"nodes\" text-anchor=\"middle\">\n");
-        for (k, n) in self.nodes.iter().enumerate() {
-            let Some((xy, size)) = rec.boxes.get(&k) else {
-                continue;
-            };
-            let xy = xy.add(shift);
-            let c = xy.add(size.scale(0.5));
-            let class = match (n.mark.derivative, n.mark.algebraic) {
-                (true, true) => "node derivative algebraic",
-                (true, false) => "node derivative",
-                (false, true) => "node algebraic",
-                (false, false) => "node",
-            };
-            let _ = writeln!(s, "<g class=\"{class}\" id=\"node-{k}\">");
-            let (fill, stroke) = match (n.mark.fill(), n.junction) {
-                (Some(f), _) => (f, "#555"),
-                (None, true) => ("white", "none"),
-                (None, false) => ("white", "#999"),
-            };
-            let _ = writeln!(
-                s,
-                "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\" rx=\"5\" fill=\"{fill}\" stroke=\"{stroke}\"/>",
-                xy.x, xy.y, size.x, size.y
-            );
-            let weight = if n.junction {
-                " font-weight=\"bold\""
-            } else {
-                ""
-            };
-            let _ = writeln!(
-                s,
-                "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"{FONT_LABEL}\" dominant-baseline=\"central\"{weight}>{}</text>",
-                c.x,
-                c.y,
-                xml(&n.label)
-            );
-            s.push_str("</g>\n");
-        }
-        s.push_str("</g>\n");
-        legend.write(&mut s, margin, graph_bottom + margin);
-        s.push_str("</svg>\n");
-        s
-    }
-}
-
-impl Mark {
-    fn fill(self) -> Option<&'static str> {
-        match (self.derivative, self.algebraic) {
-            (true, true) => Some("#f2b8a0"),
-            (true, false) => Some(COLOR_DERIVATIVE),
-            (false, true) => Some(COLOR_ALGEBRAIC),
-            (false, false) => None,
-        }
-    }
-}
-
-const COLOR_DERIVATIVE: &str = "#ffc971";
-const COLOR_ALGEBRAIC: &str = "#d9b8f0";
-/// Font size the layout reserves per character (layout-rs counts every character as a
-/// square of this size).
-const FONT_LAYOUT: usize = 8;
-/// Font size of the node labels as drawn.
-const FONT_LABEL: f64 = 12.0;
-const TITLE_H: f64 = 24.0;
-
-/// The legend box below the graph.
-struct Legend {
-    lines: Vec<(&'static str, String)>,
-    width: f64,
-    height: f64,
-}
-
-impl Legend {
-    fn new(g: &Graph) -> Legend {
-        let mut lines = vec![
-            (
-                "half",
-                "half-arrow: the end towards which power (effort × flow) is positive".to_string(),
-            ),
-            (
-                "stroke",
-                "causal stroke: at the element that receives the effort; the other end sets \
-                 the effort, the stroke end sets the flow"
-                    .to_string(),
-            ),
-        ];
-        if g.nodes.iter().any(|n| n.mark.derivative) {
-            lines.push((
-                "derivative",
-                "storage element in derivative causality (eliminated, no state of its own)".into(),
-            ));
-        }
-        if g.nodes.iter().any(|n| n.mark.algebraic) {
-            lines.push((
-                "algebraic",
-                "element of an algebraic loop (solved exactly or by Newton)".into(),
-            ));
-        }
-        lines.push((
-            "",
-            "labels: kind:name (Se, Sf, C, I, R, TF, GY; 0 and 1 junctions; component type:instance)"
-                .into(),
-        ));
-        let width = lines
-            .iter()
-            .map(|(_, t)| 60.0 + text_width(t, 11.0))
-            .fold(0.0, f64::max)
-            + 20.0;
-        let height = 24.0 + 20.0 * lines.len() as f64;
-        Legend {
-            lines,
-            width,
-            height,
-        }
-    }
-
-    fn write(&self, s: &mut String, x: f64, y: f64) {
-        let _ = writeln!(
-            s,
-            "<g id=\"legend\" font-size=\"11\">\n<rect x=\"{x:.1}\" y=\"{y:.1}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"#fafafa\" stroke=\"#bbb\"/>",
-            self.width, self.height
-        );
-        let _ = writeln!(
-            s,
-            "<text x=\"{:.1}\" y=\"{:.1}\" font-weight=\"bold\">Legend</text>",
-            x + 10.0,
-            y + 16.0
-        );
-        for (k, (glyph, text)) in self.lines.iter().enumerate() {
-            let yy = y + 36.0 + 20.0 * k as f64;
-            let (x0, x1) = (x + 12.0, x + 46.0);
-            match *glyph {
-                "half" => {
-                    let _ = writeln!(
-                        s,
-                        "<path d=\"M {x0:.1} {yy:.1} L {x1:.1} {yy:.1} M {x1:.1} {yy:.1} L {:.1} {:.1}\" stroke=\"black\" stroke-width=\"1.4\" fill=\"none\"/>",
-                        x1 - 11.0,
-                        yy - 7.0
-                    );
-                }
-                "stroke" => {
-                    let _ = writeln!(
-                        s,
-                        "<path d=\"M {x0:.1} {yy:.1} L {x1:.1} {yy:.1} M {x1:.1} {:.1} L {x1:.1} {:.1}\" stroke=\"black\" stroke-width=\"1.4\" fill=\"none\"/>",
-                        yy - 7.0,
-                        yy + 7.0
-                    );
-                }
-                "derivative" | "algebraic" => {
-                    let fill = if *glyph == "derivative" {
-                        COLOR_DERIVATIVE
-                    } else {
-                        COLOR_ALGEBRAIC
-                    };
-                    let _ = writeln!(
-                        s,
-                        "<rect x=\"{x0:.1}\" y=\"{:.1}\" width=\"34\" height=\"14\" rx=\"4\" fill=\"{fill}\" stroke=\"#555\"/>",
-                        yy - 7.0
-                    );
-                }
-                _ => {}
-            }
-            let _ = writeln!(
-                s,
-                "<text x=\"{:.1}\" y=\"{yy:.1}\" dominant-baseline=\"central\">{}</text>",
-                x + 58.0,
-                xml(text)
-            );
-        }
-        s.push_str("</g>\n");
-    }
-}
-
-/// Collects what layout-rs draws: node frames (by the node index in their properties),
-/// bond paths (by the bond index) and free texts (bond labels).
-#[derive(Default)]
-struct Recorder {
-    boxes: HashMap<usize, (Point, Point)>,
-    paths: HashMap<usize, Vec<(Point, Point)>>,
-    texts: Vec<(Point, String)>,
-    centers: Vec<Point>,
-}
-
-impl Recorder {
-    fn center(&self, node: usize) -> Option<Point> {
-        self.boxes
-            .get(&node)
-            .map(|(xy, size)| xy.add(size.scale(0.5)))
-    }
-}
-
-impl RenderBackend for Recorder {
-    fn draw_rect(
-        &mut self,
-        xy: Point,
-        size: Point,
-        _look: &StyleAttr,
-        properties: Option<String>,
-        _clip: Option<ClipHandle>,
-    ) {
-        if let Some(k) = properties
-            .as_deref()
-            .and_then(|p| p.strip_prefix('n'))
-            .and_then(|k| k.parse().ok())
-        {
-            self.boxes.insert(k, (xy, size));
-            self.centers.push(xy.add(size.scale(0.5)));
-        }
-    }
-
-    fn draw_line(&mut self, _: Point, _: Point, _: &StyleAttr, _: Option<String>) {}
-
-    fn draw_circle(&mut self, _: Point, _: Point, _: &StyleAttr, _: Option<String>) {}
-
-    fn draw_text(&mut self, xy: Point, text: &str, _look: &StyleAttr) {
-        // Node labels are drawn at the node centres (and redrawn here from the graph);
-        // the other texts are the bond labels the layout placed on connector nodes.
-        if text.is_empty() || self.centers.iter().any(|c| c.distance_to(xy) < 0.5) {
-            return;
-        }
-        self.texts.push((xy, text.to_string()));
-    }
-
-    fn draw_arrow(
-        &mut self,
-        path: &[(Point, Point)],
-        _dashed: bool,
-        _head: (bool, bool),
-        _look: &StyleAttr,
-        properties: Option<String>,
-        _text: &str,
-    ) {
-        if let Some(k) = properties
-            .as_deref()
-            .and_then(|p| p.strip_prefix('e'))
-            .and_then(|k| k.parse().ok())
-        {
-            self.paths.insert(k, path.to_vec());
-        }
-    }
-
-    fn create_clip(&mut self, _: Point, _: Point, _: usize) -> ClipHandle {
-        0
-    }
 }
 
 /// The port part of a bond end as written (`valve.A` → `A`; `S0` → `S0`).
@@ -786,40 +478,26 @@ fn port_of(end: &str) -> &str {
     end.rsplit_once('.').map(|(_, p)| p).unwrap_or(end)
 }
 
-fn unit(v: Point) -> Point {
-    let l = v.length();
-    if l > 1e-9 {
-        v.scale(1.0 / l)
-    } else {
-        Point::new(1.0, 0.0)
-    }
-}
-
-/// Approximate width of a text in a sans-serif font (px).
-fn text_width(t: &str, font: f64) -> f64 {
-    t.chars().count() as f64 * font * 0.58
-}
-
-/// SVG text and attribute values ([`crate::io::xml_text`]: entities, control characters
-/// escaped).
-fn xml(t: &str) -> String {
-    crate::io::xml_text(t).into_owned()
-}
-
-/// A string usable as an XML id (letters, digits, `-`, `_`, `.`).
-fn xml_id(t: &str) -> String {
-    t.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
-
 /// A quoted DOT string ([`crate::io::dot_string`]).
 fn dot_quote(t: &str) -> String {
     format!("\"{}\"", crate::io::dot_string(t))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn options_parse_and_name_the_accepted_words() {
+        assert_eq!("svg".parse::<Format>(), Ok(Format::Svg));
+        assert_eq!("DOT".parse::<Format>(), Ok(Format::Dot));
+        assert_eq!("components".parse::<Level>(), Ok(Level::Components));
+        assert_eq!("flat".parse::<Level>(), Ok(Level::Flat));
+        assert_eq!("tb".parse::<Direction>(), Ok(Direction::Tb));
+        let e = "flt".parse::<Level>().unwrap_err().to_string();
+        assert_eq!(e, "level 'flt': expected \"flat\" or \"components\"");
+        let e = "png".parse::<Format>().unwrap_err().to_string();
+        assert_eq!(e, "format 'png': expected \"svg\" or \"dot\"");
+        assert!("up".parse::<Direction>().is_err());
+    }
 }

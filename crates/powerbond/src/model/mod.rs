@@ -3,11 +3,14 @@
 //! The format is TOML, described with examples in docs/model-format.md.
 
 mod build;
+pub mod catalogue;
+pub mod submodel;
 mod toml;
 
 pub use crate::spec::{
-    BondSpec, ErrorKind, Field, ItemSpec, ModelError, ModelSpec, MonitorSpec, OutputSpec,
-    ParamSpec, SourceMap, Spanned, Value,
+    BondSpec, ErrorKind, Field, InstanceSpec, Interface, ItemSpec, ModelError, ModelSpec,
+    MonitorSpec, OutputSpec, ParamBound, ParamDecl, ParamSpec, PortSpec, SignalSpec, SourceMap,
+    Spanned, Value,
 };
 pub use build::{build, BLOCK_TYPES, ELEMENT_TYPES};
 pub(crate) use toml::guard_text;

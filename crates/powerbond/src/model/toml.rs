@@ -2,9 +2,11 @@
 
 use crate::graph::Loc;
 use crate::spec::{
-    BondSpec, ErrorKind, Field, ItemSpec, ModelError, ModelSpec, OutputSpec, ParamSpec, SourceMap,
-    Spanned, Value,
+    BondSpec, ErrorKind, Field, ItemSpec, ModelError, ModelSpec, OutputSpec, SourceMap, Spanned,
+    Value,
 };
+
+mod iface;
 use toml::de::{DeTable, DeValue};
 
 /// The model format version this reader understands.
@@ -520,8 +522,17 @@ impl<'s> Reader<'s> {
     }
 }
 
-/// Read a model from TOML text; `file` names it in messages.
+/// Read a model from TOML text; `file` names it in messages, and submodel types written
+/// as paths (`type = "lib/valve.toml"`) and `[model] uses` folders are found relative to
+/// its folder. Submodel instances are read and inlined (see [`crate::model::submodel`]).
 pub fn read_model_str(file: &str, text: &str) -> Result<ModelSpec, ModelError> {
+    let mut spec = parse_model_str(file, text)?;
+    super::submodel::inline_top(&mut spec)?;
+    Ok(spec)
+}
+
+/// Read one model file's text into a [`ModelSpec`] without reading its submodels.
+pub(crate) fn parse_model_str(file: &str, text: &str) -> Result<ModelSpec, ModelError> {
     let map = SourceMap::new(file, text);
     let r = Reader { map: &map };
     if text.trim().is_empty() {
@@ -555,6 +566,7 @@ pub fn read_model_str(file: &str, text: &str) -> Result<ModelSpec, ModelError> {
                     match mk.get_ref().as_ref() {
                         "name" => spec.name = r.string(mv, "model name")?,
                         "description" => spec.description = r.string(mv, "model description")?,
+                        "uses" => spec.interface.uses = r.uses(mv)?,
                         "format" => {
                             let f = r.string(mv, "model format")?;
                             if f != "powerbond-model" {
@@ -582,57 +594,16 @@ pub fn read_model_str(file: &str, text: &str) -> Result<ModelSpec, ModelError> {
                                 ErrorKind::UnknownKey,
                                 mk.span().start,
                                 format!(
-                                    "unknown key '{other}' in [model] (expected name, description, format, version)"
+                                    "unknown key '{other}' in [model] (expected name, description, format, version, uses)"
                                 ),
                             ))
                         }
                     }
                 }
             }
-            "parameters" => {
-                for (pk, pv) in r.table(v, "[parameters]")?.iter() {
-                    let name = pk.get_ref().to_string();
-                    let (value, description) = match pv.get_ref() {
-                        DeValue::Table(t) => {
-                            let mut value = None;
-                            let mut desc = String::new();
-                            for (fk, fv) in t.iter() {
-                                match fk.get_ref().as_ref() {
-                                    "value" => {
-                                        value = Some(r.value(fv, &format!("parameter '{name}'"))?)
-                                    }
-                                    "description" => desc = r.string(fv, "description")?,
-                                    other => {
-                                        return Err(r.err(
-                                            ErrorKind::UnknownKey,
-                                            fk.span().start,
-                                            format!(
-                                                "unknown key '{other}' in parameter '{name}' (expected value, description)"
-                                            ),
-                                        ))
-                                    }
-                                }
-                            }
-                            let value = value.ok_or_else(|| {
-                                r.err(
-                                    ErrorKind::Missing,
-                                    pk.span().start,
-                                    format!("parameter '{name}' has no 'value'"),
-                                )
-                            })?;
-                            (value, desc)
-                        }
-                        _ => (r.value(pv, &format!("parameter '{name}'"))?, String::new()),
-                    };
-                    spec.params.push(ParamSpec {
-                        name,
-                        value,
-                        description,
-                        loc: r.loc(pk.span().start),
-                        component: None,
-                    });
-                }
-            }
+            "parameters" => r.parameters(v, &mut spec)?,
+            "ports" => r.ports(v, &mut spec.interface.ports)?,
+            "inputs" => r.inputs(v, &mut spec.interface.inputs)?,
             "elements" => r.items(v, "element", &mut spec.elements)?,
             "components" => r.items(v, "component", &mut spec.components)?,
             "signals" => r.items(v, "signal", &mut spec.blocks)?,
@@ -696,7 +667,7 @@ pub fn read_model_str(file: &str, text: &str) -> Result<ModelSpec, ModelError> {
                     ErrorKind::UnknownKey,
                     off,
                     format!(
-                        "unknown section '{other}' (expected model, parameters, elements, components, signals, bonds, outputs, simulation)"
+                        "unknown section '{other}' (expected model, parameters, ports, inputs, elements, components, signals, bonds, outputs, simulation)"
                     ),
                 ))
             }

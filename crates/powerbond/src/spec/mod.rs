@@ -176,6 +176,105 @@ pub struct ModelSpec {
     /// Parameter overrides (`--set NAME=VALUE`), applied after component expansion and
     /// validated like values written in the file.
     pub overrides: Vec<(String, String)>,
+    /// What the file declares for use as a submodel by other files (`[ports]`, `[inputs]`,
+    /// the units and ranges of its parameters, `[model] uses`); see docs/model-format.md.
+    pub interface: Interface,
+    /// Ranges of parameters (declared `min`/`max` of submodel parameters), checked when the
+    /// model is built, after `--set` overrides.
+    pub bounds: Vec<ParamBound>,
+    /// The submodel instances inlined into this model, outermost first (the hierarchy).
+    pub instances: Vec<InstanceSpec>,
+}
+
+/// What a model file declares for use as a component type by other files.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Interface {
+    /// Power ports (`[ports]`).
+    pub ports: Vec<PortSpec>,
+    /// Signal inputs (`[inputs]`).
+    pub inputs: Vec<SignalSpec>,
+    /// Units and ranges declared for parameters (`[parameters]` entries with `unit`,
+    /// `min` or `max`).
+    pub params: Vec<ParamDecl>,
+    /// Library folders searched for submodel types by name (`[model] uses`), as written
+    /// (relative to the file).
+    pub uses: Vec<String>,
+}
+
+/// A power port of a submodel: a name bound to an inner junction (or element, or a port
+/// of an inner component).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PortSpec {
+    /// Port name (`A`).
+    pub name: String,
+    /// The inner end it stands for (`J_A`, `valve.A`).
+    pub at: String,
+    /// The port's domain as declared (`hydraulic`, `translation`, ...).
+    pub domain: crate::graph::Domain,
+    /// What it is.
+    pub description: String,
+    /// Where the port was declared.
+    pub loc: Loc,
+}
+
+/// A signal input of a submodel: a name usable in its expressions, given by each instance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SignalSpec {
+    /// Name.
+    pub name: String,
+    /// Unit as written (documentation).
+    pub unit: String,
+    /// What it is.
+    pub description: String,
+    /// Value when an instance does not give one (and when the file is run on its own).
+    pub default: Option<Spanned>,
+    /// Where it was declared.
+    pub loc: Loc,
+}
+
+/// The declared unit and range of a parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamDecl {
+    /// Parameter name.
+    pub name: String,
+    /// Unit as written (`L/min`); an instance value with a unit must have its dimension.
+    pub unit: Option<String>,
+    /// Its dimension.
+    pub dim: Option<crate::units::Dimension>,
+    /// Least value allowed (SI).
+    pub min: Option<f64>,
+    /// Largest value allowed (SI).
+    pub max: Option<f64>,
+    /// Where it was declared.
+    pub loc: Loc,
+}
+
+/// A range check of a (qualified) parameter, made when the model is built.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamBound {
+    /// Qualified parameter name (`axis.valve.Q_N`).
+    pub name: String,
+    /// Least value allowed (SI).
+    pub min: Option<f64>,
+    /// Largest value allowed (SI).
+    pub max: Option<f64>,
+    /// Unit as declared, for messages.
+    pub unit: String,
+    /// Where the range was declared.
+    pub loc: Loc,
+}
+
+/// A submodel instance of the hierarchy.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InstanceSpec {
+    /// Qualified instance name (`axis.valve`).
+    pub name: String,
+    /// Type as written (`lib/prop_valve.toml`, `prop_valve`).
+    pub type_name: String,
+    /// The submodel file it was read from.
+    pub file: String,
+    /// Where the instance was declared.
+    pub loc: Loc,
 }
 
 impl ModelSpec {

@@ -35,7 +35,13 @@ pub const BLOCK_TYPES: &str = "constant, gain, sum, product, integrator, first_o
 /// Validate a model as written: expand its components, apply its overrides, and check and
 /// translate every parameter, element, bond, signal block and output into a [`Model`].
 /// The first problem found is returned with its place (file, line and column).
+/// An error inside a submodel names the chain of instances
+/// (`in instance 'axis' (lib/axis.toml:8:5): ...`).
 pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
+    build_flat(spec).map_err(|e| super::submodel::with_chain(spec, e))
+}
+
+fn build_flat(spec: &ModelSpec) -> Result<Model, ModelError> {
     let mut spec = spec.clone();
     crate::components::expand_all(&mut spec)?;
     params::apply_overrides(&mut spec)?;
@@ -65,6 +71,7 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
 
     let seen = params::check_names(&spec, &floc)?;
     params::params(&mut ctx, &spec, &seen, &floc)?;
+    check_bounds(&ctx.model, &spec)?;
     let defs = elements::declare(&mut ctx, &spec, &floc)?;
     let kinds: Vec<elements::Kind> = defs.iter().map(|d| d.kind).collect();
     bonds::connect(&mut ctx, &spec, &kinds, &floc)?;
@@ -79,6 +86,24 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
     outputs::outputs(&mut ctx, &spec, &floc)?;
     crate::dims::check(&spec, &ctx.model)?;
     Ok(ctx.model)
+}
+
+/// The declared ranges of submodel parameters, on the values after `--set`.
+fn check_bounds(model: &Model, spec: &ModelSpec) -> Result<(), ModelError> {
+    for b in &spec.bounds {
+        if let Some(p) = model.params.iter().find(|p| p.name == b.name) {
+            let (inst, name) = b.name.rsplit_once('.').unwrap_or(("", &b.name));
+            let loc = spec
+                .params
+                .iter()
+                .find(|p| p.name == b.name)
+                .map(|p| p.value.loc.clone())
+                .filter(|l| !l.file.is_empty())
+                .unwrap_or_else(|| b.loc.clone());
+            super::submodel::range(inst, name, p.value, b.min, b.max, &b.unit, &loc)?;
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
