@@ -52,15 +52,23 @@ pub fn diagram(a: DiagramArgs) -> Result<(), Failure> {
         Some(p) if has_ext(p, &["dot", "gv"]) => d::Format::Dot,
         _ => d::Format::Svg,
     });
-    let text = d::diagram(&spec, &model, &sys.report, a.level, a.direction, format)
-        // A failed layout is an internal problem (exit 1), as before; a graph too large for
-        // the SVG layout is bad input (exit 2).
-        .map_err(|e| match e {
-            d::DiagramError::TooLarge { .. } | d::DiagramError::UnknownInstance { .. } => {
-                crate::bad_input(e)
-            }
-            e => Failure::from(anyhow::Error::from(e)),
-        })?;
+    let text = d::diagram_expanded(
+        &spec,
+        &model,
+        &sys.report,
+        a.level,
+        &a.expand,
+        a.direction,
+        format,
+    )
+    // A failed layout is an internal problem (exit 1), as before; a graph too large for
+    // the SVG layout is bad input (exit 2).
+    .map_err(|e| match e {
+        d::DiagramError::TooLarge { .. } | d::DiagramError::UnknownInstance { .. } => {
+            crate::bad_input(e)
+        }
+        e => Failure::from(anyhow::Error::from(e)),
+    })?;
     match &a.out {
         Some(p) => crate::output::save(p, text.as_bytes())?,
         None => std::io::stdout().lock().write_all(text.as_bytes())?,

@@ -630,10 +630,9 @@ fn check_given(
                             ErrorKind::Unit,
                             v.loc.clone(),
                             format!(
-                                "instance '{inst}', parameter '{name}': '{s}' is {}, expected {} ({})",
+                                "instance '{inst}', parameter '{name}': '{s}' is {}, expected {}",
                                 q.dim.describe(),
                                 dim.describe(),
-                                d.unit.as_deref().unwrap_or("")
                             ),
                         ));
                     }
