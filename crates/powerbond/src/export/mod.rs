@@ -5,6 +5,7 @@
 //! cannot write is refused with [`ExportError::Unsupported`] before anything is written.
 
 pub mod c;
+mod c_text;
 mod emit;
 pub mod fmu;
 
