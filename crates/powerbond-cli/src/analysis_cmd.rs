@@ -7,13 +7,14 @@
 
 use crate::{bad_input, load_with, plot, Failure};
 use anyhow::{anyhow, Context};
-use powerbond::analysis::report::{self, MetricsRequest, MetricsTextError};
+use powerbond::analysis::report::{self, MetricsRequest, MetricsTextError, ModelFileFormat};
 use powerbond::analysis::table::ResultTable;
 use powerbond::analysis::{
     self, AnalysisError, FoundOperatingPoint, LinearModel, Matrix, OperatingPoint,
     OperatingPointRequest,
 };
 use powerbond::compile::{CompileOptions, System};
+use powerbond::experiment::OperatingPointError;
 use powerbond::graph::Model;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -167,15 +168,7 @@ fn prepare(
     )
     .map_err(crate::failure)?;
     // Check the outputs before a possibly long search for the operating point.
-    let known = sys.output_names();
-    for o in outputs {
-        if !known.iter().any(|k| k == o) {
-            return Err(analysis_failure(AnalysisError::UnknownOutput {
-                name: o.to_string(),
-                known: known.join(", "),
-            }));
-        }
-    }
+    analysis::check_outputs(&sys, outputs).map_err(analysis_failure)?;
     let req = OperatingPointRequest {
         at: op.at.clone(),
         hold: op.hold.clone(),
@@ -190,27 +183,14 @@ fn prepare(
             .replace("(at = steady)", "(--at steady)");
         bad_input(anyhow!(m))
     })?;
-    let opts = match op.at {
-        OperatingPoint::Initial => None,
-        _ => Some(
-            powerbond::experiment::solver_options(&model, &sys, &Default::default())
-                .map_err(crate::failure)?,
-        ),
-    };
-    let found = match &opts {
-        Some(o) => analysis::find_operating_point(&sys, &req, o),
-        None => Ok(FoundOperatingPoint {
-            t: model.sim.t_start,
-            x: sys.x0().to_vec(),
-            what: "the initial state".into(),
-            notes: vec![],
-        }),
-    }
-    .map_err(|e| match (&e, &op.at) {
-        (AnalysisError::InvalidArgument(m), OperatingPoint::Time(_)) => {
-            bad_input(anyhow!("--{}", m))
+    let found = powerbond::experiment::operating_point(&model, &sys, &req).map_err(|e| {
+        match (e, &op.at) {
+            (
+                OperatingPointError::Analysis(AnalysisError::InvalidArgument(m)),
+                OperatingPoint::Time(_),
+            ) => bad_input(anyhow!("--{}", m)),
+            (e, _) => crate::failure(e),
         }
-        _ => analysis_failure(e),
     })?;
     Ok(Prepared {
         model,
@@ -290,29 +270,16 @@ fn write_file(path: &Path, text: &str) -> Result<String, Failure> {
 }
 
 fn write_model_files(lm: &LinearModel, prefix: &Path, f: Format) -> Result<Vec<String>, Failure> {
-    let mut written = Vec::new();
-    match f {
-        Format::Text | Format::Csv => {
-            if f == Format::Text {
-                written.push(write_file(
-                    &with_suffix(prefix, ".txt"),
-                    &report::matrices_text(lm),
-                )?);
-            } else {
-                for m in [Matrix::A, Matrix::B, Matrix::C, Matrix::D] {
-                    let name = format!("_{}.csv", m.name());
-                    written.push(write_file(&with_suffix(prefix, &name), &lm.to_csv(m))?);
-                }
-                written.push(write_file(
-                    &with_suffix(prefix, "_op.csv"),
-                    &report::operating_point_csv(lm),
-                )?);
-            }
-        }
-        Format::Matlab => written.push(write_file(&with_suffix(prefix, ".m"), &lm.to_matlab())?),
-        Format::Python => written.push(write_file(&with_suffix(prefix, ".py"), &lm.to_python())?),
-    }
-    Ok(written)
+    let format = match f {
+        Format::Text => ModelFileFormat::Text,
+        Format::Csv => ModelFileFormat::Csv,
+        Format::Matlab => ModelFileFormat::Matlab,
+        Format::Python => ModelFileFormat::Python,
+    };
+    report::model_files(lm, format)
+        .iter()
+        .map(|(suffix, text)| write_file(&with_suffix(prefix, suffix), text))
+        .collect()
 }
 
 /// `powerbond bode`.

@@ -14,13 +14,13 @@ mod progress;
 mod quick_plot;
 mod runner;
 mod signals;
-mod submodels;
 mod sweep;
 
 use clap::{Parser, Subcommand};
 use powerbond::compile::{CompileOptions, System};
 use powerbond::experiment::SimOverrides;
 use powerbond::graph::Model;
+use powerbond::model::catalogue;
 use powerbond::solve::Method;
 use powerbond_plot as plot;
 use std::io::Write;
@@ -282,7 +282,7 @@ fn failed(e: impl Into<anyhow::Error>) -> Failure {
 
 /// The help of `powerbond shaker`, from the embedded scenario list.
 fn shaker_about() -> String {
-    let names = runner::shaker_names();
+    let names = powerbond::experiment::shaker_names();
     format!(
         "Run the {} scenarios of the electro-hydraulic shaker (Arvani et al. 2011) from the copies built into the binary: {}",
         names.len(),
@@ -397,7 +397,16 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 tnames(sys.state_names())
             )?;
             writeln!(o, "  outputs: {}", tnames(sys.output_names()))?;
-            write!(o, "{}", term(&submodels::hierarchy(&file)))?;
+            // the hierarchy of submodel instances, when there are any
+            if let Ok(spec) = powerbond::model::read_model_file(&file) {
+                let h = catalogue::hierarchy_text(&spec);
+                if !h.is_empty() {
+                    writeln!(o, "  submodel instances:")?;
+                    for l in h.lines() {
+                        writeln!(o, "    {}", term(l))?;
+                    }
+                }
+            }
             for m in sys.initial_mismatches() {
                 writeln!(o, "  warning: initial value: {}", term(&m.to_string()))?;
             }
@@ -444,16 +453,19 @@ fn run(cli: Cli) -> Result<(), Failure> {
             run_batch(list, run)?
         }
         Command::Shaker { run, only } => {
-            let list = runner::shaker(&only).map_err(|m| bad_input(anyhow::anyhow!(m)))?;
+            let list =
+                powerbond::experiment::shaker(&only).map_err(|m| bad_input(anyhow::anyhow!(m)))?;
             run_batch(list, run)?
         }
         Command::Components { name, markdown } => {
             let text = match name {
                 _ if markdown => powerbond::components::catalogue_markdown(),
-                None => components_list() + &submodels::listing(),
-                Some(n) => match submodels::help(&n) {
-                    Some(r) => r?,
-                    None => components_help(&n)?,
+                None => powerbond::components::listing() + &catalogue::submodels_listing(),
+                // a submodel file (a path, or a name on POWERBOND_PATH), else a component
+                Some(n) => match catalogue::find_submodel(&n) {
+                    Some(path) => catalogue::describe(&path).map_err(failure)?,
+                    None => powerbond::components::describe_named(&n)
+                        .map_err(|m| bad_input(anyhow::anyhow!(m)))?,
                 },
             };
             std::io::stdout().lock().write_all(text.as_bytes())?;
@@ -530,77 +542,6 @@ fn run_batch(
         });
     }
     Ok(())
-}
-
-/// `powerbond components`: one line per component.
-fn components_list() -> String {
-    let reg = powerbond::components::registry();
-    let w = reg.iter().map(|c| c.type_name.len()).max().unwrap_or(8);
-    let mut s = String::new();
-    for c in reg {
-        s.push_str(&format!(
-            "{:w$}  {:10}  {}\n",
-            c.type_name, c.category, c.summary
-        ));
-    }
-    s.push_str("\n`powerbond components NAME` shows the ports, parameters and equations.\n");
-    s
-}
-
-/// `powerbond components NAME`: the full help of one component.
-fn components_help(name: &str) -> Result<String, Failure> {
-    let Some(c) = powerbond::components::find(name) else {
-        let known: Vec<&str> = powerbond::components::registry()
-            .iter()
-            .map(|c| c.type_name)
-            .collect();
-        return Err(bad_input(anyhow::anyhow!(
-            "unknown component '{name}' (known: {})",
-            known.join(", ")
-        )));
-    };
-    let mut s = format!(
-        "{} ({}): {}\n\n{}\n",
-        c.type_name, c.category, c.summary, c.doc
-    );
-    if !c.ports.is_empty() {
-        s.push_str("\nports:\n");
-        for p in c.ports {
-            s.push_str(&format!(
-                "  {:10} {:12} {}\n",
-                p.name,
-                p.domain.name(),
-                p.description
-            ));
-        }
-    }
-    if !c.params.is_empty() {
-        s.push_str("\nparameters (name, unit, default, description):\n");
-        let w = c.params.iter().map(|p| p.name.len()).max().unwrap_or(4);
-        for p in c.params {
-            s.push_str(&format!(
-                "  {:w$}  {:14} {:24} {}\n",
-                p.name,
-                p.unit,
-                p.default.unwrap_or("(required)"),
-                p.description
-            ));
-        }
-    }
-    for (title, list) in [("signal inputs", c.inputs), ("signal outputs", c.outputs)] {
-        if !list.is_empty() {
-            s.push_str(&format!("\n{title}:\n"));
-            for i in list {
-                s.push_str(&format!("  {:10} {:8} {}\n", i.name, i.unit, i.description));
-            }
-        }
-    }
-    if c.uses_fluid {
-        s.push_str(
-            "\nuses the fluid named by its field `fluid` (default: the instance `fluid`).\n",
-        );
-    }
-    Ok(s)
 }
 
 fn parse_set(s: &str) -> Result<(String, String), Failure> {

@@ -99,37 +99,13 @@ pub fn csv(a: PlotArgs) -> Result<(), Failure> {
     let text = std::str::from_utf8(&bytes)
         .map_err(|e| bad_input(anyhow!("{place}: not UTF-8 text ({e})")))?;
     let table = powerbond::sim::read_csv(text).map_err(|e| bad_input(anyhow!("{place}: {e}")))?;
-    let wanted: Vec<String> = if a.y.is_empty() {
-        table.names[1..].to_vec()
-    } else {
-        a.y.iter().map(|s| s.trim().to_string()).collect()
-    };
-    let mut signals = Vec::new();
-    for name in &wanted {
-        let Some(k) = table.index(name).filter(|&k| k > 0) else {
-            return Err(bad_input(anyhow!(
-                "{place}: no column '{name}' to plot; the columns are: {}",
-                table.names[1..].join(", ")
-            )));
-        };
-        signals.push(plot::Signal {
-            name: &table.names[k],
-            unit: &table.units[k],
-            values: &table.columns[k],
-        });
-    }
-    if signals.is_empty() {
-        return Err(bad_input(anyhow!(
-            "{place}: the table has no columns besides time"
-        )));
-    }
     let title = a.title.clone().unwrap_or_else(|| {
         a.file
             .file_name()
             .map(|n| n.to_string_lossy().to_string())
             .unwrap_or_default()
     });
-    let fig = plot::time_panels(&title, table.time(), &signals);
+    let fig = plot::csv_figure(&title, &table, &a.y, &place).map_err(|m| bad_input(anyhow!(m)))?;
     write(&fig, &out, format)?;
     std::io::Write::write_all(
         &mut std::io::stdout().lock(),

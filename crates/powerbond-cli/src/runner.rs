@@ -5,63 +5,8 @@ use crate::output::{save, save_csv, save_png, save_svg};
 use crate::plot;
 use crate::Failure;
 use anyhow::Context;
-use powerbond::experiment::{
-    self, Check, EmbeddedSource, Experiment, ExperimentResult, ModelSource, Scenario,
-};
-use std::path::{Path, PathBuf};
-
-/// The shaker scenarios and models, embedded so `powerbond shaker` runs from any folder.
-pub static SHAKER_FILES: &[(&str, &str)] = &[
-    (
-        "models/simplified.toml",
-        include_str!("../../../examples/shaker/models/simplified.toml"),
-    ),
-    (
-        "models/full_circuit.toml",
-        include_str!("../../../examples/shaker/models/full_circuit.toml"),
-    ),
-    (
-        "models/valve_rig.toml",
-        include_str!("../../../examples/shaker/models/valve_rig.toml"),
-    ),
-];
-
-/// The shaker experiments in the order of spec section 8, then the position loop's open
-/// and closed frequency responses (docs/analysis.md).
-pub static SHAKER_EXPERIMENTS: &[(&str, &str)] = &[
-    (
-        "valve-bode.toml",
-        include_str!("../../../examples/shaker/experiments/valve-bode.toml"),
-    ),
-    (
-        "valve-step.toml",
-        include_str!("../../../examples/shaker/experiments/valve-step.toml"),
-    ),
-    (
-        "step.toml",
-        include_str!("../../../examples/shaker/experiments/step.toml"),
-    ),
-    (
-        "sine.toml",
-        include_str!("../../../examples/shaker/experiments/sine.toml"),
-    ),
-    (
-        "relief.toml",
-        include_str!("../../../examples/shaker/experiments/relief.toml"),
-    ),
-    (
-        "full-circuit.toml",
-        include_str!("../../../examples/shaker/experiments/full-circuit.toml"),
-    ),
-    (
-        "position-loop-open.toml",
-        include_str!("../../../examples/shaker/experiments/position-loop-open.toml"),
-    ),
-    (
-        "position-loop-closed.toml",
-        include_str!("../../../examples/shaker/experiments/position-loop-closed.toml"),
-    ),
-];
+use powerbond::experiment::{self, Check, Experiment, ExperimentResult, ModelSource};
+use std::path::PathBuf;
 
 /// Options of a run.
 #[derive(Clone)]
@@ -109,35 +54,19 @@ pub fn run_all(
         interrupted: None,
         finished: 0,
     };
-    // An override applies to the scenarios whose model has that parameter; one that no
-    // scenario has is a mistake.
+    // Each override goes to the scenarios whose model has that parameter.
     let mut names = Vec::new();
     for (ex, source) in &list {
         names.push(experiment::model_param_names(ex, source.as_ref()).map_err(crate::failure)?);
     }
-    for (k, _) in &opts.set {
-        if !names.iter().any(|n| n.contains(k)) {
-            return Err(crate::bad_input(anyhow::anyhow!(
-                "--set {k}: unknown parameter '{k}' (no scenario's model has it; e.g. {})",
-                names
-                    .first()
-                    .map(|n| n.iter().take(12).cloned().collect::<Vec<_>>().join(", "))
-                    .unwrap_or_default()
-            )));
-        }
-    }
+    let sets = experiment::overrides_per_scenario(&names, &opts.set)
+        .map_err(|m| crate::bad_input(anyhow::anyhow!(m)))?;
     let cancel = crate::signals::cancel_flag();
-    for ((ex, source), params) in list.into_iter().zip(names) {
+    for ((ex, source), set) in list.into_iter().zip(sets) {
         if cancel.load(std::sync::atomic::Ordering::Relaxed) {
             out.interrupted.get_or_insert(ex.name.clone());
             break;
         }
-        let set: Vec<(String, String)> = opts
-            .set
-            .iter()
-            .filter(|(k, _)| params.contains(k))
-            .cloned()
-            .collect();
         if !opts.quiet {
             eprintln!(
                 "running {} ({})",
@@ -215,98 +144,30 @@ pub fn run_all(
     Ok(out)
 }
 
-/// Write a scenario's CSV and plots; a write failure is an I/O failure, a `[plot]` that
-/// does not fit the run's outputs bad input.
+/// Write a scenario's CSVs (its time or frequency response, its result tables) and
+/// figures ([`plot::experiment_figures`]); a write failure is an I/O failure, a `[plot]`
+/// that does not fit the run's outputs bad input.
 fn write_outputs(res: &ExperimentResult, opts: &RunOptions) -> Result<(), Failure> {
     let name = &res.experiment.name;
     let csv = opts.out.join(format!("{name}.csv"));
     if let Some(sim) = &res.sim {
         save_csv(sim, &csv)?;
-        if opts.plots && !sim.t.is_empty() {
-            let fig = time_figure(res, sim).map_err(crate::bad_input)?;
-            draw(&fig, &opts.out, name)?;
-        }
     }
     if let Some(fr) = &res.freq {
         save(&csv, fr.to_csv().as_bytes())?;
-        if opts.plots {
-            let markers: Vec<(f64, &str)> = res
-                .experiment
-                .plot
-                .markers
-                .iter()
-                .map(|(f, l)| (*f, l.as_str()))
-                .collect();
-            let fig = plot::bode(
-                &format!("{name}: {}", res.experiment.description),
-                &fr.frequency_hz,
-                &fr.magnitude_db,
-                &fr.phase_deg,
-                &markers,
-            );
-            draw(&fig, &opts.out, name)?;
-        }
     }
-    // Band and drive-iteration experiments: their tables and plots (docs/control.md).
+    // Band and drive-iteration experiments: their tables (docs/control.md).
     for tab in &res.tables {
-        let stem = format!("{name}-{}", tab.suffix);
-        let path = opts.out.join(format!("{stem}.csv"));
-        crate::output::save(&path, tab.to_csv().as_bytes())?;
-        if opts.plots && !tab.rows.is_empty() {
-            draw(&plot::table_figure(tab), &opts.out, &stem)?;
+        let path = opts.out.join(format!("{name}-{}.csv", tab.suffix));
+        save(&path, tab.to_csv().as_bytes())?;
+    }
+    if opts.plots {
+        let figs =
+            plot::experiment_figures(res).map_err(|e| crate::bad_input(anyhow::anyhow!(e)))?;
+        for (stem, fig) in &figs {
+            save_png(fig, &opts.out.join(format!("{stem}.png")))?;
+            save_svg(fig, &opts.out.join(format!("{stem}.svg")))?;
         }
     }
     Ok(())
-}
-
-fn draw(fig: &plot::Figure, dir: &Path, name: &str) -> anyhow::Result<()> {
-    let png = dir.join(format!("{name}.png"));
-    let svg = dir.join(format!("{name}.svg"));
-    save_png(fig, &png)?;
-    save_svg(fig, &svg)?;
-    Ok(())
-}
-
-/// The figure of a time experiment, as its `[plot]` section asks (docs/plotting.md).
-fn time_figure(
-    res: &ExperimentResult,
-    sim: &powerbond::sim::SimResult,
-) -> anyhow::Result<plot::Figure> {
-    plot::experiment_figure(&res.experiment, sim)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", res.experiment.file))
-}
-
-/// The names of the embedded shaker scenarios, in run order: the file stems, which are
-/// the experiments' names (`front_cli.rs` checks they agree). Cheap: the help text of
-/// every invocation is built from them, without parsing the experiments.
-pub fn shaker_names() -> Vec<String> {
-    SHAKER_EXPERIMENTS
-        .iter()
-        .map(|(file, _)| file.trim_end_matches(".toml").to_string())
-        .collect()
-}
-
-/// The embedded shaker experiments, all or those named in `only` (each must be one).
-pub fn shaker(only: &[String]) -> Result<Vec<Scenario>, String> {
-    let mut list = Vec::new();
-    for (name, text) in SHAKER_EXPERIMENTS {
-        let ex = experiment::read_experiment_str(&format!("(embedded) experiments/{name}"), text)
-            .map_err(|e| e.to_string())?;
-        if only.is_empty() || only.contains(&ex.name) {
-            let src: Box<dyn ModelSource> = Box::new(EmbeddedSource {
-                files: SHAKER_FILES,
-            });
-            list.push((ex, src));
-        }
-    }
-    if let Some(bad) = only
-        .iter()
-        .find(|n| !list.iter().any(|(e, _)| &e.name == *n))
-    {
-        return Err(format!(
-            "--only {bad}: no such shaker scenario (scenarios: {})",
-            shaker_names().join(", ")
-        ));
-    }
-    Ok(list)
 }

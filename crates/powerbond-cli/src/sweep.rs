@@ -4,9 +4,8 @@
 
 use crate::{bad_input, plot, progress, Failure};
 use anyhow::{anyhow, Context};
-use powerbond::sweep::table::{fmt_value, ranges, resolve_plot, Table};
+use powerbond::sweep::table::{ranges, resolve_plot, Table};
 use powerbond::sweep::{Sweep, SweepRunOptions, SweepSpec};
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -203,7 +202,8 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
     let plots: Vec<(String, String)> = if a.no_plots {
         Vec::new()
     } else {
-        plot_requests(&a.plot, &sw.metrics, &sw.params, &sw.model_params)?
+        plot::sweep_plot_pairs(&a.plot, &sw.metrics, &sw.params, &sw.model_params)
+            .map_err(|m| bad_input(anyhow!(m)))?
     };
     if !a.quiet {
         eprintln!(
@@ -272,97 +272,61 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// `powerbond sweep ... --emit slurm|k8s DIR`: the job files of a sharded run of `sw`.
+/// `powerbond sweep ... --emit slurm|k8s DIR`: the job files of a sharded run of `sw`
+/// (made by the library's [`powerbond::sweep::cluster`]), written into DIR.
 fn emit(a: &SweepArgs, sw: &Sweep, e: &[String]) -> Result<(), Failure> {
-    use powerbond::sweep::cluster::{k8s_files, slurm_files, ClusterJob};
+    use powerbond::sweep::cluster::{shard_count, Scheduler, SweepCommand, Target};
     let bad = |m: String| bad_input(anyhow!(m));
     let (kind, dir) = match e {
         [k, d] => (k.as_str(), PathBuf::from(d)),
         _ => return Err(bad("--emit takes a kind (slurm or k8s) and a folder".into())),
     };
-    let shards = match a.shards {
-        Some(0) => return Err(bad("--shards must be at least 1".into())),
-        Some(n) if n > sw.plan.total => {
-            return Err(bad(format!(
-                "--shards {n}: the sweep has only {} runs",
-                sw.plan.total
-            )))
-        }
-        Some(n) => n,
-        None => sw.plan.total.clamp(1, 8),
-    };
-    let k8s = match kind {
-        "slurm" => false,
-        "k8s" | "kubernetes" => true,
-        k => {
-            return Err(bad(format!(
-                "--emit '{k}': expected slurm or k8s, then a folder"
-            )))
-        }
-    };
+    let shards = shard_count(a.shards, sw.plan.total).map_err(bad)?;
+    let scheduler = Scheduler::parse(kind).map_err(bad)?;
     // The paths as given: Slurm tasks start in this folder (on the cluster's shared file
     // system), Kubernetes pods in the volume's root; the tables then name the experiment
     // as a sweep run here does.
-    let path = |p: &Path| -> String { p.display().to_string() };
     let cwd = std::env::current_dir()
         .context("finding the current folder")?
         .display()
         .to_string();
-    let mut args = vec![path(&a.experiment)];
-    for v in &a.vary {
-        args.extend(["--vary".to_string(), v.clone()]);
-    }
-    if let Some(n) = a.samples {
-        args.extend(["--samples".to_string(), n.to_string()]);
-    }
-    args.extend(["--seed".to_string(), a.seed.to_string()]);
-    for s in &a.set {
-        args.extend(["--set".to_string(), s.clone()]);
-    }
-    if a.trajectories {
-        args.push("--trajectories".into());
-    }
-    match a.verify.as_deref() {
-        Some("") => args.push("--verify".into()),
-        Some(m) => args.push(format!("--verify={m}")),
-        None => {}
-    }
-    if let Some(t) = a.verify_threshold {
-        args.extend(["--verify-threshold".to_string(), t.to_string()]);
-    }
-    let mut merge_args = Vec::new();
-    for p in &a.plot {
-        merge_args.extend(["--plot".to_string(), p.clone()]);
-    }
-    let program = if k8s {
-        "powerbond".to_string()
-    } else {
-        std::env::current_exe()
-            .map(|p| p.display().to_string())
-            .unwrap_or_else(|_| "powerbond".into())
+    let cmd = SweepCommand {
+        experiment: a.experiment.display().to_string(),
+        vary: a.vary.clone(),
+        samples: a.samples,
+        seed: a.seed,
+        set: a.set.clone(),
+        trajectories: a.trajectories,
+        verify: a.verify.clone(),
+        verify_threshold: a.verify_threshold,
+        plot: a.plot.clone(),
+        out: a.out.display().to_string(),
+        jobs: a.jobs,
     };
-    let job = ClusterJob {
-        program,
-        sweep_args: args,
-        out: path(&a.out),
-        shards,
-        jobs: a.jobs.unwrap_or(1),
-        merge_args,
-        id: sw.id.clone(),
+    let target = match scheduler {
+        Scheduler::Kubernetes => Target::Kubernetes {
+            image: a.image.clone(),
+            claim: a.claim.clone(),
+        },
+        Scheduler::Slurm => Target::Slurm {
+            program: std::env::current_exe()
+                .map(|p| p.display().to_string())
+                .unwrap_or_else(|_| "powerbond".into()),
+            dir: std::path::absolute(&dir)
+                .unwrap_or_else(|_| dir.clone())
+                .display()
+                .to_string(),
+            workdir: cwd,
+        },
     };
-    let files = if k8s {
-        k8s_files(&job, &a.image, &a.claim)
-    } else {
-        let abs = std::path::absolute(&dir).unwrap_or_else(|_| dir.clone());
-        slurm_files(&job, &abs.display().to_string(), &cwd)
-    };
+    let files = cmd.job_files(&sw.id, shards, &target);
     std::fs::create_dir_all(&dir)
         .with_context(|| format!("creating the folder {}", dir.display()))?;
     let mut o = format!(
         "sweep {}: {} runs in {shards} shards; job files for {}:\n",
         sw.id,
         sw.plan.total,
-        if k8s { "Kubernetes" } else { "Slurm" }
+        scheduler.name()
     );
     for (name, text) in &files {
         let f = dir.join(name);
@@ -377,12 +341,12 @@ fn emit(a: &SweepArgs, sw: &Sweep, e: &[String]) -> Result<(), Failure> {
         }
         let _ = writeln!(o, "written {}", f.display());
     }
-    let submit = dir.join(if k8s { "submit-k8s.sh" } else { "submit.sh" });
+    let submit = dir.join(scheduler.submit_script());
     let _ = writeln!(
         o,
         "submit with {} (the merged table: {}/sweep.csv)",
         submit.display(),
-        job.out
+        cmd.out
     );
     if !a.quiet {
         std::io::Write::write_all(&mut std::io::stdout().lock(), crate::term(&o).as_bytes())?;
@@ -390,113 +354,10 @@ fn emit(a: &SweepArgs, sw: &Sweep, e: &[String]) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The (metric column, parameter) pairs to plot.
-fn plot_requests(
-    req: &[String],
-    metrics: &[String],
-    params: &[String],
-    model_names: &[String],
-) -> Result<Vec<(String, String)>, Failure> {
-    if req.is_empty() {
-        return Ok(match params.first() {
-            Some(p) => metrics.iter().map(|m| (m.clone(), p.clone())).collect(),
-            None => Vec::new(),
-        });
-    }
-    req.iter()
-        .map(|r| resolve_plot(r, metrics, params, model_names).map_err(|m| bad_input(anyhow!(m))))
-        .collect()
-}
-
-/// A file-name-safe form of a column name.
-fn stem(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect::<String>()
-        .trim_matches('_')
-        .to_string()
-}
-
 /// Draw `metric` against `param` from a table into `dir` (PNG and SVG); returns the files.
 fn draw_plot(t: &Table, metric: &str, param: &str, dir: &Path) -> anyhow::Result<Vec<String>> {
-    let params = t.params();
-    let x = t.column(param);
-    let y = t.column(metric);
-    // Monte Carlo parameters are drawn as dots; the other grid parameters make the groups.
-    let mc: Vec<String> = t
-        .header_value("vary")
-        .iter()
-        .filter_map(|v| {
-            let i = v.find(['=', '~'])?;
-            (v.as_bytes()[i] == b'~').then(|| v[..i].to_string())
-        })
-        .collect();
-    let scatter = !mc.is_empty();
-    let others: Vec<usize> = params
-        .iter()
-        .enumerate()
-        .filter(|(_, p)| *p != param && !mc.contains(p))
-        .map(|(k, _)| k)
-        .collect();
-    let other_cols: Vec<Vec<f64>> = others.iter().map(|&k| t.column(&params[k])).collect();
-    let mut groups: BTreeMap<String, (usize, Vec<f64>, Vec<f64>)> = BTreeMap::new();
-    for i in 0..x.len() {
-        let label: Vec<String> = others
-            .iter()
-            .zip(&other_cols)
-            .map(|(&k, c)| {
-                let u = t.unit(&params[k]);
-                let u = if u == "-" {
-                    String::new()
-                } else {
-                    format!(" {u}")
-                };
-                format!("{} = {}{u}", params[k], fmt_value(c[i]))
-            })
-            .collect();
-        let n = groups.len();
-        let g = groups
-            .entry(label.join(", "))
-            .or_insert((n, Vec::new(), Vec::new()));
-        g.1.push(x[i]);
-        g.2.push(y[i]);
-    }
-    let mut groups: Vec<(usize, plot::SweepGroup)> = groups
-        .into_iter()
-        .map(|(l, (n, xs, ys))| (n, (l, xs, ys)))
-        .collect();
-    groups.sort_by_key(|g| g.0);
-    let unit = t.unit(param);
-    let x_label = if unit == "-" {
-        format!("{param} (-)")
-    } else {
-        format!("{param} ({unit})")
-    };
-    let mu = t.metric_unit(metric);
-    let y_label = if mu.is_empty() {
-        metric.to_string()
-    } else {
-        format!("{metric} ({mu})")
-    };
-    let exp = t
-        .header_value("experiment")
-        .first()
-        .and_then(|e| e.split(' ').next().map(str::to_string))
-        .unwrap_or_default();
-    let fig = plot::sweep(
-        &format!("{exp}: {metric} against {param}"),
-        &x_label,
-        &y_label,
-        groups.into_iter().map(|g| g.1).collect(),
-        scatter,
-    );
-    let name = format!("sweep-{}-vs-{}", stem(metric), stem(param));
+    let fig = plot::sweep_table_figure(t, metric, param);
+    let name = plot::sweep_figure_stem(metric, param);
     let png = dir.join(format!("{name}.png"));
     let svg = dir.join(format!("{name}.svg"));
     crate::output::save_png(&fig, &png)?;

@@ -1,11 +1,11 @@
 //! Generic figures of results: signals against time grouped by unit, a tracking figure
 //! (response against reference), and the figure an experiment's `[plot]` section asks
-//! for. Labels come from the signals' names and units (and the `[plot]` section), never
+//! for, and every figure of an experiment's result ([`experiment_figures`]). Labels come from the signals' names and units (and the `[plot]` section), never
 //! from what a column is called: a column `x` in V is labelled a voltage.
 
-use crate::{auto_scale, join_unit, scaled, Figure, LineStyle, Panel, Series};
-use powerbond::experiment::{Experiment, PlotKind, PlotPanel};
-use powerbond::sim::SimResult;
+use crate::{auto_scale, bode, join_unit, scaled, table_figure, Figure, LineStyle, Panel, Series};
+use powerbond::experiment::{Experiment, ExperimentResult, PlotKind, PlotPanel};
+use powerbond::sim::{CsvTable, SimResult};
 use powerbond::units::{parse_unit, Dimension};
 
 /// One signal to plot: its name (the legend), unit (`""` for none) and values.
@@ -152,6 +152,42 @@ pub fn result_panels(title: &str, result: &SimResult) -> Figure {
         })
         .collect();
     time_panels(title, &result.t, &signals)
+}
+
+/// Columns of a result table read from CSV (`powerbond plot RESULT.csv --y ...`) against
+/// its time column, one panel per unit (the units of its header), as [`time_panels`]
+/// draws them: the columns named in `wanted` (surrounding blanks ignored), in that order,
+/// or every column besides time when `wanted` is empty. A name that is not a column, or a
+/// table with no column besides time, is an error beginning with `place` (the file).
+pub fn csv_figure(
+    title: &str,
+    table: &CsvTable,
+    wanted: &[String],
+    place: &str,
+) -> Result<Figure, String> {
+    let wanted: Vec<&str> = if wanted.is_empty() {
+        table.names.iter().skip(1).map(String::as_str).collect()
+    } else {
+        wanted.iter().map(|s| s.trim()).collect()
+    };
+    let mut signals = Vec::new();
+    for name in wanted {
+        let Some(k) = table.index(name).filter(|&k| k > 0) else {
+            return Err(format!(
+                "{place}: no column '{name}' to plot; the columns are: {}",
+                table.names[1..].join(", ")
+            ));
+        };
+        signals.push(Signal {
+            name: &table.names[k],
+            unit: &table.units[k],
+            values: &table.columns[k],
+        });
+    }
+    if signals.is_empty() {
+        return Err(format!("{place}: the table has no columns besides time"));
+    }
+    Ok(time_panels(title, table.time(), &signals))
 }
 
 /// Stacked panels of the given signal groups against time `t` (s), each with an optional
@@ -305,4 +341,39 @@ fn listed_panels<'a>(
             Ok((p.label.as_deref(), s))
         })
         .collect()
+}
+
+/// Every figure of an experiment's result, as (file stem, figure), named as `powerbond
+/// run` names its files: `NAME` for the time response as the `[plot]` section asks
+/// ([`experiment_figure`]; none when the run has no rows) or for the Bode diagram of a
+/// frequency response (with the `[plot] markers`), and `NAME-SUFFIX` for each result
+/// table with rows ([`table_figure`]: band and drive-iteration experiments). A `[plot]`
+/// that does not fit the run's outputs is an error naming the experiment file.
+pub fn experiment_figures(res: &ExperimentResult) -> Result<Vec<(String, Figure)>, String> {
+    let ex = &res.experiment;
+    let mut figs = Vec::new();
+    if let Some(sim) = res.sim.as_ref().filter(|s| !s.t.is_empty()) {
+        let fig = experiment_figure(ex, sim).map_err(|e| format!("{}: {e}", ex.file))?;
+        figs.push((ex.name.clone(), fig));
+    }
+    if let Some(fr) = &res.freq {
+        let markers: Vec<(f64, &str)> = ex
+            .plot
+            .markers
+            .iter()
+            .map(|(f, l)| (*f, l.as_str()))
+            .collect();
+        let fig = bode(
+            &format!("{}: {}", ex.name, ex.description),
+            &fr.frequency_hz,
+            &fr.magnitude_db,
+            &fr.phase_deg,
+            &markers,
+        );
+        figs.push((ex.name.clone(), fig));
+    }
+    for tab in res.tables.iter().filter(|t| !t.rows.is_empty()) {
+        figs.push((format!("{}-{}", ex.name, tab.suffix), table_figure(tab)));
+    }
+    Ok(figs)
 }

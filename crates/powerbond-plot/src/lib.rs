@@ -23,15 +23,19 @@
 //!
 //! Files: this one holds the figure model ([`Figure`], [`Panel`], [`Series`], styles,
 //! [`PlotError`]); `figures.rs` the generic builders from results and experiments,
-//! `builders.rs` the Bode and sweep figures, `ticks.rs` unit prefixes and ticks,
+//! `builders.rs` the Bode and sweep figures, `sweep_table.rs` the figures of a sweep
+//! table (labels, units and groups from its header), `ticks.rs` unit prefixes and ticks,
 //! `plan.rs` the backend-independent plan (ranges, clipping, decimation), `draw.rs` the
 //! plotters drawing, `output.rs` PNG/SVG rendering and writing.
 
 mod figures;
+mod sweep_table;
 mod tables;
 pub use figures::{
-    experiment_figure, quantity_name, result_panels, signal_panels, time_panels, tracking, Signal,
+    csv_figure, experiment_figure, experiment_figures, quantity_name, result_panels, signal_panels,
+    time_panels, tracking, Signal,
 };
+pub use sweep_table::{sweep_figure_stem, sweep_plot_pairs, sweep_table_figure};
 pub use tables::table_figure;
 
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};

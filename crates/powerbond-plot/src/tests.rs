@@ -352,3 +352,123 @@ fn tick_labels_are_clean() {
     let labels: Vec<&str> = t.major.iter().map(|m| m.1.as_str()).collect();
     assert_eq!(labels, ["10", "20", "30"]);
 }
+
+/// A mass-spring-damper driven by a force step (its input `F` for a frequency response).
+static MSD_FILES: &[(&str, &str)] = &[(
+    "msd.toml",
+    r#"
+[model]
+name = "msd"
+[parameters]
+m = "1 kg"
+k = "100 N/m"
+b = "5 N*s/m"
+[elements]
+F = { type = "Se", effort = "1 N" }
+J = { type = "1" }
+M = { type = "I", I = "m", domain = "translation" }
+K = { type = "C", C = "1/k" }
+D = { type = "R", R = "b" }
+[bonds]
+b0 = "F -> J"
+b1 = "J -> M"
+b2 = "J -> K"
+b3 = "J -> D"
+[outputs]
+x = "K.q"
+v = "M.f"
+[simulation]
+t_end = 1.0
+dt_out = 0.01
+"#,
+)];
+
+fn run_msd(experiment: &str) -> powerbond::experiment::ExperimentResult {
+    let ex = powerbond::experiment::read_experiment_str("exp.toml", experiment)
+        .expect("a valid experiment");
+    let src = powerbond::experiment::EmbeddedSource { files: MSD_FILES };
+    powerbond::experiment::run(&ex, &src, &[]).expect("the run")
+}
+
+#[test]
+fn experiment_figures_follow_the_plot_section() {
+    let res = run_msd(
+        "[experiment]\nname = \"step\"\nmodel = \"msd.toml\"\n[plot]\nkind = \"signals\"\npanels = [[\"x\"], [\"v\"]]\n",
+    );
+    let figs = crate::experiment_figures(&res).expect("the figures");
+    assert_eq!(figs.len(), 1);
+    assert_eq!(figs[0].0, "step");
+    let labels: Vec<&str> = figs[0]
+        .1
+        .panels
+        .iter()
+        .map(|p| p.y_label.as_str())
+        .collect();
+    assert_eq!(labels.len(), 2, "{labels:?}");
+    assert!(
+        labels[0].contains("(m") || labels[0].contains("mm)"),
+        "{labels:?}"
+    );
+    // a panel naming a column the run does not have: an error naming the file
+    let res = run_msd(
+        "[experiment]\nname = \"step\"\nmodel = \"msd.toml\"\n[plot]\nkind = \"signals\"\npanels = [[\"p_A\"]]\n",
+    );
+    let e = crate::experiment_figures(&res).unwrap_err();
+    assert!(e.starts_with("exp.toml: "), "{e}");
+    assert!(e.contains("p_A"), "{e}");
+}
+
+#[test]
+fn a_frequency_experiment_gives_its_bode_diagram_with_markers() {
+    let res = run_msd(
+        "[experiment]\nname = \"fr\"\ndescription = \"force to position\"\nmodel = \"msd.toml\"\nkind = \"frequency\"\n\
+         [frequency]\ninput = \"F\"\noutput = \"x\"\nf_min = 0.1\nf_max = 10.0\npoints = 50\n\
+         [plot]\nkind = \"bode\"\nmarkers = { \"f_n\" = 1.5915 }\n",
+    );
+    let fr = res.freq.as_ref().expect("a frequency response");
+    let figs = crate::experiment_figures(&res).expect("the figures");
+    assert_eq!(figs.len(), 1);
+    let (stem, fig) = &figs[0];
+    assert_eq!(stem, "fr");
+    assert_eq!(fig.title, "fr: force to position");
+    assert_eq!(fig.panels.len(), 2, "magnitude and phase");
+    assert_eq!(fig.panels[0].series[0].x, fr.frequency_hz);
+    assert_eq!(fig.panels[0].series[0].y, fr.magnitude_db);
+    assert!(fig.panels[0]
+        .markers
+        .iter()
+        .any(|m| m.label == "f_n" && (m.x - 1.5915).abs() < 1e-12));
+}
+
+#[test]
+fn csv_figure_takes_columns_and_units_from_the_header() {
+    let table = powerbond::sim::read_csv(
+        "time [s],x [m],p_A [Pa],p_B [Pa]\n0,0.001,1e5,2e5\n0.1,0.002,1.5e5,2.5e5\n",
+    )
+    .expect("a result CSV");
+    // every column: one panel per unit, pressures together
+    let f = crate::csv_figure("r.csv", &table, &[], "r.csv").expect("a figure");
+    assert_eq!(f.title, "r.csv");
+    assert_eq!(f.panels.len(), 2);
+    let legends: Vec<Vec<&str>> = f
+        .panels
+        .iter()
+        .map(|p| p.series.iter().map(|s| s.label.as_str()).collect())
+        .collect();
+    assert_eq!(legends, [vec!["x"], vec!["p_A", "p_B"]]);
+    // the named columns only, blanks ignored
+    let f = crate::csv_figure("t", &table, &[" p_B".into()], "r.csv").expect("a figure");
+    assert_eq!(f.panels.len(), 1);
+    assert_eq!(f.panels[0].series[0].label, "p_B");
+    assert_eq!(f.panels[0].series[0].x, [0.0, 0.1]);
+    let e = crate::csv_figure("t", &table, &["q".into()], "r.csv").unwrap_err();
+    assert_eq!(
+        e,
+        "r.csv: no column 'q' to plot; the columns are: x, p_A, p_B"
+    );
+    // time is the x axis, not a column to plot
+    assert!(crate::csv_figure("t", &table, &["time".into()], "r.csv").is_err());
+    let only_time = powerbond::sim::read_csv("time [s]\n0\n1\n").expect("a CSV");
+    let e = crate::csv_figure("t", &only_time, &[], "t.csv").unwrap_err();
+    assert_eq!(e, "t.csv: the table has no columns besides time");
+}

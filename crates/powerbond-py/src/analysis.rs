@@ -325,27 +325,9 @@ fn prepare(
     let done = py.detach(|| {
         let model = m.with_overrides(&set)?;
         let sys = compile(&model, false, inputs)?;
-        let known = sys.output_names();
-        for o in outputs {
-            if !known.iter().any(|k| k == o) {
-                return Err(powerbond::Error::Analysis(AnalysisError::UnknownOutput {
-                    name: o.clone(),
-                    known: known.join(", "),
-                }));
-            }
-        }
-        let found = match req.at {
-            analysis::OperatingPoint::Initial => analysis::FoundOperatingPoint {
-                t: model.sim.t_start,
-                x: sys.x0().to_vec(),
-                what: "the initial state".into(),
-                notes: vec![],
-            },
-            _ => {
-                let opts = powerbond::solver_options(&model, &sys, &Default::default())?;
-                analysis::find_operating_point(&sys, &req, &opts)?
-            }
-        };
+        let outs: Vec<&str> = outputs.iter().map(String::as_str).collect();
+        analysis::check_outputs(&sys, &outs)?;
+        let found = powerbond::experiment::operating_point(&model, &sys, &req)?;
         Ok((sys, found))
     });
     done.map_err(|e| lib_error(py, e))

@@ -160,6 +160,15 @@ impl Error {
     }
 }
 
+impl From<crate::experiment::OperatingPointError> for Error {
+    fn from(e: crate::experiment::OperatingPointError) -> Error {
+        match e {
+            crate::experiment::OperatingPointError::Options(e) => Error::Options(e),
+            crate::experiment::OperatingPointError::Analysis(e) => Error::Analysis(e),
+        }
+    }
+}
+
 impl From<CompileError> for Error {
     /// A compile error at the place it carries ([`CompileError::loc`]; `<model>` for the
     /// errors without one, an unknown input or an internal error). [`Error::compile`]

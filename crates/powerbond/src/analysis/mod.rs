@@ -73,9 +73,9 @@ pub use freq::{
 pub use linearize::{linearize, LinearModel, Matrix};
 pub use metrics::{step_metrics, tracking_error, StepMetrics, StepOptions, TrackingError};
 pub use operating::{
-    find_operating_point, frequency_response, parse_operating_point, state_at, steady_state,
-    steady_state_with, FoundOperatingPoint, FrequencyAnalysis, FrequencyRequest, OperatingPoint,
-    OperatingPointRequest, Response, SteadyState, SteadyStateOptions,
+    check_outputs, find_operating_point, frequency_response, parse_operating_point, state_at,
+    steady_state, steady_state_with, FoundOperatingPoint, FrequencyAnalysis, FrequencyRequest,
+    OperatingPoint, OperatingPointRequest, Response, SteadyState, SteadyStateOptions,
 };
 
 /// What can go wrong in an analysis. Each message names the quantity that failed.

@@ -107,6 +107,20 @@ pub struct FoundOperatingPoint {
     pub notes: Vec<String>,
 }
 
+/// Check that every name of `outputs` is an output of `sys` (before a possibly long
+/// search for an operating point): else [`AnalysisError::UnknownOutput`] naming the
+/// system's outputs.
+pub fn check_outputs(sys: &System, outputs: &[&str]) -> Result<(), AnalysisError> {
+    let known = sys.output_names();
+    match outputs.iter().find(|o| !known.iter().any(|k| k == *o)) {
+        Some(o) => Err(AnalysisError::UnknownOutput {
+            name: o.to_string(),
+            known: known.join(", "),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Find the operating point `req` of `sys`; `opts` are the simulation settings (start
 /// time, tolerances) of the runs a time or settled point needs.
 pub fn find_operating_point(

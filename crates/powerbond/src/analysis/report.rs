@@ -207,6 +207,38 @@ pub fn matrices_text(lm: &LinearModel) -> String {
         .join("\n")
 }
 
+/// A file format of a linear model (`powerbond linearize --out PREFIX --format`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelFileFormat {
+    /// The matrices as aligned tables ([`matrices_text`]): `PREFIX.txt`.
+    Text,
+    /// One CSV per matrix and the operating point ([`operating_point_csv`]):
+    /// `PREFIX_A.csv`, `PREFIX_B.csv`, `PREFIX_C.csv`, `PREFIX_D.csv`, `PREFIX_op.csv`.
+    Csv,
+    /// A MATLAB/Octave script ([`LinearModel::to_matlab`]): `PREFIX.m`.
+    Matlab,
+    /// A Python module ([`LinearModel::to_python`]): `PREFIX.py`.
+    Python,
+}
+
+/// The files of `lm` in `format`, as (what follows the prefix in the file name, text),
+/// in the order they are listed when written (see [`ModelFileFormat`]).
+pub fn model_files(lm: &LinearModel, format: ModelFileFormat) -> Vec<(String, String)> {
+    match format {
+        ModelFileFormat::Text => vec![(".txt".into(), matrices_text(lm))],
+        ModelFileFormat::Csv => {
+            let mut v: Vec<(String, String)> = [Matrix::A, Matrix::B, Matrix::C, Matrix::D]
+                .iter()
+                .map(|m| (format!("_{}.csv", m.name()), lm.to_csv(*m)))
+                .collect();
+            v.push(("_op.csv".into(), operating_point_csv(lm)));
+            v
+        }
+        ModelFileFormat::Matlab => vec![(".m".into(), lm.to_matlab())],
+        ModelFileFormat::Python => vec![(".py".into(), lm.to_python())],
+    }
+}
+
 /// A number printed with an explicit sign, in the style of [`fmt_num`].
 struct Signed(f64);
 

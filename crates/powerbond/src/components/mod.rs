@@ -12,11 +12,13 @@
 //! `valve.x_v`. A bond to a component port (`valve.A`) is bound to the inner element
 //! the component declares for that port.
 
+mod describe;
 pub mod electrical;
 pub mod hydraulic;
 pub mod mechanical;
 mod parts;
 pub mod signal;
+pub use describe::{describe, describe_named, listing};
 
 use crate::graph::{Domain, Loc};
 use crate::spec::{ErrorKind, Field, ItemSpec, ModelError, ModelSpec, ParamSpec, Spanned, Value};

@@ -57,13 +57,18 @@ mod plot;
 mod read;
 mod report;
 pub(crate) use report::sweep_cell;
+mod operating;
 mod run;
 mod tables;
 #[cfg(test)]
 mod tests;
 pub use band::{BandSpec, Variant};
-pub use files::{from_path, Scenario};
+pub use files::{
+    from_path, overrides_per_scenario, shaker, shaker_names, Scenario, SHAKER_EXPERIMENTS,
+    SHAKER_FILES,
+};
 pub use ilc::IlcSpec;
+pub use operating::{operating_point, OperatingPointError};
 pub use options::{
     check_options, remaining_wall_clock, solver_options, wall_clock_limit, OptionsError,
     SimOverrides, MAX_OUTPUT_POINTS, MAX_WALL_CLOCK_LIMIT, MIN_RELATIVE_INTERVAL, MIN_SPAN,

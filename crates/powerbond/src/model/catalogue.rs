@@ -55,6 +55,44 @@ pub fn submodels_on_path() -> Vec<SubmodelEntry> {
     submodels_in(&search_path())
 }
 
+/// The lines `powerbond components` shows after the built-in components
+/// ([`crate::components::listing`]): the submodels on the search path, one per line
+/// (name, `submodel`, description and file); empty when there are none.
+pub fn submodels_listing() -> String {
+    let subs = submodels_on_path();
+    if subs.is_empty() {
+        return String::new();
+    }
+    let w = subs.iter().map(|s| s.name.len()).max().unwrap_or(8);
+    let mut s = String::from("\nsubmodels on POWERBOND_PATH:\n");
+    for e in subs {
+        s.push_str(&format!(
+            "{:w$}  {:10}  {}\n",
+            e.name,
+            "submodel",
+            if e.description.is_empty() {
+                e.path.display().to_string()
+            } else {
+                format!("{} ({})", e.description, e.path.display())
+            }
+        ));
+    }
+    s
+}
+
+/// The submodel file `name` stands for: a path to a model file (it ends in `.toml` or
+/// has a `/`: `lib/valve.toml`), or the name of one on the search path; `None` when it is
+/// neither (a built-in component type, or nothing).
+pub fn find_submodel(name: &str) -> Option<PathBuf> {
+    if name.ends_with(".toml") || name.contains('/') {
+        return Some(PathBuf::from(name));
+    }
+    submodels_on_path()
+        .into_iter()
+        .find(|e| e.name == name)
+        .map(|e| e.path)
+}
+
 /// Read one file's own sections (without reading the submodels it uses).
 fn read_interface(path: &Path) -> Result<ModelSpec, ModelError> {
     let file = path.display().to_string();

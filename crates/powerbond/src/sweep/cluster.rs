@@ -1,7 +1,9 @@
 //! Sweeps on a cluster scheduler: the shard of a Slurm job-array task or a Kubernetes
 //! Indexed Job pod read from its environment ([`shard_from_env`], `sweep --shard auto`),
-//! and the job files that run a sweep's shards and merge them ([`slurm_files`],
-//! [`k8s_files`], `sweep --emit slurm|k8s DIR`). docs/sweeps.md shows both.
+//! and the job files that run a sweep's shards and merge them (`sweep --emit slurm|k8s
+//! DIR`): [`SweepCommand::job_files`] from a structured description of the sweep (what
+//! any front-end can fill in), or [`slurm_files`] and [`k8s_files`] from a
+//! [`ClusterJob`]. docs/sweeps.md shows both.
 
 /// The environment variable that gives a Kubernetes Indexed Job's shard count (its
 /// `completions`): Kubernetes sets `JOB_COMPLETION_INDEX` in each pod but not the count.
@@ -77,6 +79,173 @@ pub fn shard_from_env(var: &dyn Fn(&str) -> Option<String>) -> Result<(usize, us
         (None, None) => Err(format!(
             "--shard auto: no scheduler found: neither SLURM_ARRAY_TASK_ID (a Slurm job array) nor JOB_COMPLETION_INDEX (a Kubernetes Indexed Job, with {K8S_COUNT_VAR}) is set"
         )),
+    }
+}
+
+/// The scheduler `sweep --emit` writes job files for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scheduler {
+    /// A Slurm job array and a dependent merge job ([`slurm_files`]).
+    Slurm,
+    /// A Kubernetes Indexed Job and a merge Job ([`k8s_files`]).
+    Kubernetes,
+}
+
+impl Scheduler {
+    /// `slurm`, or `k8s` (also `kubernetes`); anything else is an error naming it.
+    pub fn parse(kind: &str) -> Result<Scheduler, String> {
+        match kind {
+            "slurm" => Ok(Scheduler::Slurm),
+            "k8s" | "kubernetes" => Ok(Scheduler::Kubernetes),
+            k => Err(format!(
+                "--emit '{k}': expected slurm or k8s, then a folder"
+            )),
+        }
+    }
+
+    /// The scheduler's name for a report: "Slurm", "Kubernetes".
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheduler::Slurm => "Slurm",
+            Scheduler::Kubernetes => "Kubernetes",
+        }
+    }
+
+    /// The file among the job files that submits them: `submit.sh`, `submit-k8s.sh`.
+    pub fn submit_script(self) -> &'static str {
+        match self {
+            Scheduler::Slurm => "submit.sh",
+            Scheduler::Kubernetes => "submit-k8s.sh",
+        }
+    }
+}
+
+/// The number of shards of an emitted sweep of `total` runs: `requested` (at least 1, at
+/// most `total`), by default 8 (at most `total`).
+pub fn shard_count(requested: Option<usize>, total: usize) -> Result<usize, String> {
+    match requested {
+        Some(0) => Err("--shards must be at least 1".into()),
+        Some(n) if n > total => Err(format!("--shards {n}: the sweep has only {total} runs")),
+        Some(n) => Ok(n),
+        None => Ok(total.clamp(1, 8)),
+    }
+}
+
+/// Where the job files of [`SweepCommand::job_files`] run.
+#[derive(Clone, Debug)]
+pub enum Target {
+    /// A Slurm cluster: every task starts in `workdir` (an absolute path on the cluster's
+    /// shared file system, where the sweep's relative paths are) and runs `program` (the
+    /// powerbond program, an absolute path there); Slurm's logs go to `dir`, the absolute
+    /// folder the job files are written to.
+    Slurm {
+        /// The powerbond program.
+        program: String,
+        /// The folder of the job files (absolute).
+        dir: String,
+        /// The folder every task starts in (absolute).
+        workdir: String,
+    },
+    /// A Kubernetes cluster: every pod runs `powerbond` from the container `image` and
+    /// mounts the persistent volume claim `claim` at `/work`, where it starts (the sweep's
+    /// paths are relative to the volume's root).
+    Kubernetes {
+        /// The container image (it must hold the powerbond program).
+        image: String,
+        /// The persistent volume claim.
+        claim: String,
+    },
+}
+
+/// A sweep as the arguments of `powerbond sweep` describe it: what every shard of an
+/// emitted cluster job runs again (with `--shard auto`), and the merge after them.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SweepCommand {
+    /// The experiment file, as given (relative to where the jobs start).
+    pub experiment: String,
+    /// The `--vary` specifications (`b=1:9:5`, `m~uniform(0.5,2)`).
+    pub vary: Vec<String>,
+    /// Monte Carlo samples (`--samples`).
+    pub samples: Option<usize>,
+    /// Seed of the Monte Carlo draws (`--seed`).
+    pub seed: u64,
+    /// Parameter overrides `NAME=VALUE` (`--set`), the values with their units.
+    pub set: Vec<String>,
+    /// Also write each run's trajectory (`--trajectories`).
+    pub trajectories: bool,
+    /// The convergence check: `Some("")` with the run's own method, `Some(METHOD)` with
+    /// another (`--verify[=METHOD]`).
+    pub verify: Option<String>,
+    /// Threshold of the convergence check (a fraction of an output's range).
+    pub verify_threshold: Option<f64>,
+    /// The plots the merge draws (`METRIC:PARAM`, `--plot`).
+    pub plot: Vec<String>,
+    /// The output folder of the shards' tables and of the merged `sweep.csv`.
+    pub out: String,
+    /// Runs in parallel within a shard (default 1: one CPU per shard).
+    pub jobs: Option<usize>,
+}
+
+impl SweepCommand {
+    /// The arguments of `powerbond sweep` that give this sweep, without `--shard`,
+    /// `--jobs` and `--out` (the experiment file first).
+    pub fn args(&self) -> Vec<String> {
+        let mut args = vec![self.experiment.clone()];
+        for v in &self.vary {
+            args.extend(["--vary".to_string(), v.clone()]);
+        }
+        if let Some(n) = self.samples {
+            args.extend(["--samples".to_string(), n.to_string()]);
+        }
+        args.extend(["--seed".to_string(), self.seed.to_string()]);
+        for s in &self.set {
+            args.extend(["--set".to_string(), s.clone()]);
+        }
+        if self.trajectories {
+            args.push("--trajectories".into());
+        }
+        match self.verify.as_deref() {
+            Some("") => args.push("--verify".into()),
+            Some(m) => args.push(format!("--verify={m}")),
+            None => {}
+        }
+        if let Some(t) = self.verify_threshold {
+            args.extend(["--verify-threshold".to_string(), t.to_string()]);
+        }
+        args
+    }
+
+    /// The job of `shards` shards of this sweep (its id `id`) run by `program`.
+    pub fn cluster_job(&self, id: &str, program: &str, shards: usize) -> ClusterJob {
+        ClusterJob {
+            program: program.to_string(),
+            sweep_args: self.args(),
+            out: self.out.clone(),
+            shards,
+            jobs: self.jobs.unwrap_or(1),
+            merge_args: self
+                .plot
+                .iter()
+                .flat_map(|p| ["--plot".to_string(), p.clone()])
+                .collect(),
+            id: id.to_string(),
+        }
+    }
+
+    /// The job files (file name, text) that run this sweep (its id `id`) in `shards`
+    /// shards on `target` and merge them into `OUT/sweep.csv`: [`slurm_files`] or
+    /// [`k8s_files`].
+    pub fn job_files(&self, id: &str, shards: usize, target: &Target) -> Vec<(String, String)> {
+        match target {
+            Target::Slurm {
+                program,
+                dir,
+                workdir,
+            } => slurm_files(&self.cluster_job(id, program, shards), dir, workdir),
+            Target::Kubernetes { image, claim } => {
+                k8s_files(&self.cluster_job(id, "powerbond", shards), image, claim)
+            }
+        }
     }
 }
 
@@ -369,6 +538,131 @@ mod tests {
             .contains("not below"));
         assert!(s(&[k[0], k[1], a[0]]).unwrap_err().contains("both"));
         assert!(s(&[]).unwrap_err().contains("no scheduler"));
+    }
+
+    #[test]
+    fn the_command_line_of_a_sweep() {
+        let cmd = SweepCommand {
+            experiment: "exp.toml".into(),
+            vary: vec!["b=1:9:5".into(), "m~uniform(0.5,2)".into()],
+            samples: Some(2),
+            seed: 7,
+            set: vec!["k=150 N/m".into()],
+            trajectories: true,
+            verify: Some("bdf".into()),
+            verify_threshold: Some(0.01),
+            plot: vec!["max:b".into()],
+            out: "out".into(),
+            jobs: None,
+        };
+        let want = [
+            "exp.toml",
+            "--vary",
+            "b=1:9:5",
+            "--vary",
+            "m~uniform(0.5,2)",
+            "--samples",
+            "2",
+            "--seed",
+            "7",
+            "--set",
+            "k=150 N/m",
+            "--trajectories",
+            "--verify=bdf",
+            "--verify-threshold",
+            "0.01",
+        ];
+        assert_eq!(cmd.args(), want);
+        // the defaults: the seed is always given, the convergence check by its flag alone
+        let plain = SweepCommand {
+            experiment: "e.toml".into(),
+            verify: Some(String::new()),
+            ..Default::default()
+        };
+        assert_eq!(plain.args(), ["e.toml", "--seed", "0", "--verify"]);
+        let job = cmd.cluster_job("abc", "/bin/powerbond", 3);
+        assert_eq!(job.jobs, 1, "one run at a time per shard by default");
+        assert_eq!(job.merge_args, ["--plot", "max:b"]);
+        assert_eq!(job.sweep_command()[..2], ["/bin/powerbond", "sweep"]);
+        assert_eq!(job.sweep_command()[2..17], want);
+        assert_eq!(
+            job.merge_command()[2..5],
+            [
+                "out/sweep-shard-1-of-3.csv",
+                "out/sweep-shard-2-of-3.csv",
+                "out/sweep-shard-3-of-3.csv"
+            ]
+        );
+        // the files of each scheduler; Kubernetes runs powerbond from the image's PATH
+        let slurm = Target::Slurm {
+            program: "/bin/powerbond".into(),
+            dir: "/w/jobs".into(),
+            workdir: "/w".into(),
+        };
+        let files = cmd.job_files("abc", 3, &slurm);
+        let names: Vec<&str> = files.iter().map(|f| f.0.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "sweep.sbatch",
+                "merge.sbatch",
+                Scheduler::Slurm.submit_script()
+            ]
+        );
+        assert!(
+            files[0].1.contains("#SBATCH --array=1-3\n"),
+            "{}",
+            files[0].1
+        );
+        assert!(
+            files[0].1.contains("/bin/powerbond sweep exp.toml"),
+            "{}",
+            files[0].1
+        );
+        assert!(files[0].1.contains("'k=150 N/m'"), "{}", files[0].1);
+        let k8s = Target::Kubernetes {
+            image: "img:1".into(),
+            claim: "work".into(),
+        };
+        let files = cmd.job_files("abc", 3, &k8s);
+        let names: Vec<&str> = files.iter().map(|f| f.0.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "sweep-job.yaml",
+                "merge-job.yaml",
+                Scheduler::Kubernetes.submit_script()
+            ]
+        );
+        assert!(files[0].1.contains("completions: 3\n"), "{}", files[0].1);
+        assert!(
+            files[0].1.contains("powerbond sweep exp.toml"),
+            "{}",
+            files[0].1
+        );
+        assert!(!files[0].1.contains("/bin/powerbond"), "{}", files[0].1);
+    }
+
+    #[test]
+    fn schedulers_and_shard_counts() {
+        assert_eq!(Scheduler::parse("slurm"), Ok(Scheduler::Slurm));
+        assert_eq!(Scheduler::parse("k8s"), Ok(Scheduler::Kubernetes));
+        assert_eq!(Scheduler::parse("kubernetes"), Ok(Scheduler::Kubernetes));
+        assert_eq!(
+            Scheduler::parse("pbs"),
+            Err("--emit 'pbs': expected slurm or k8s, then a folder".into())
+        );
+        assert_eq!(shard_count(None, 100), Ok(8));
+        assert_eq!(shard_count(None, 3), Ok(3));
+        assert_eq!(shard_count(Some(3), 3), Ok(3));
+        assert_eq!(
+            shard_count(Some(4), 3),
+            Err("--shards 4: the sweep has only 3 runs".into())
+        );
+        assert_eq!(
+            shard_count(Some(0), 3),
+            Err("--shards must be at least 1".into())
+        );
     }
 
     #[test]
