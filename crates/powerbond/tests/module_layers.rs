@@ -1,11 +1,39 @@
 //! The library's top-level modules form layers: no import cycle between them
 //! (docs/architecture.md). This test reads the sources, collects every `crate::X` path
 //! outside comments, strings and `#[cfg(test)]` code, and checks that the graph "module A
-//! refers to module B" is acyclic. A failure names the cycle and one place for each step.
+//! refers to module B" is acyclic and follows the layers of [`LAYERS`]. A failure names
+//! the cycle (or the reference to a higher layer) and one place for each step.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
+
+/// The top-level modules of `crates/powerbond/src`, lowest layer first, as
+/// docs/architecture.md gives them: a module refers only to modules before it in this
+/// list. A new top-level module is placed here (the test fails until it is).
+const LAYERS: &[&str] = &[
+    "units",
+    "io",
+    "control",
+    "expr",
+    "graph",
+    "spec",
+    "dims",
+    "components",
+    "solve",
+    "model",
+    "causality",
+    "compile",
+    "sim",
+    "analysis",
+    "monitor",
+    "verify",
+    "experiment",
+    "sweep",
+    "diagram",
+    "export",
+    "error",
+];
 
 /// References that are known and being removed on another branch: (file under src/,
 /// module referred to, why). Each must still be present (the test fails when one is gone,
@@ -358,6 +386,56 @@ fn top_level_modules_have_no_import_cycle() {
             "src/{file} no longer refers to crate::{module}: delete its entry in PENDING ({why})"
         );
     }
+}
+
+/// Every top-level module has its place in [`LAYERS`] and refers only to the layers
+/// below it; the modules added last (`io`, `export`, and `model/submodel.rs` inside
+/// `model`) are scanned like the others.
+#[test]
+fn every_module_refers_only_to_lower_layers() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let (modules, graph, _) = module_graph(&src);
+    let unplaced: Vec<&String> = modules
+        .iter()
+        .filter(|m| !LAYERS.contains(&m.as_str()))
+        .collect();
+    assert!(
+        unplaced.is_empty(),
+        "top-level modules without a place in LAYERS (and in docs/architecture.md): {unplaced:?}"
+    );
+    for m in LAYERS {
+        assert!(
+            modules.contains(*m),
+            "LAYERS names '{m}', which is not a module"
+        );
+    }
+    let layer = |m: &str| LAYERS.iter().position(|l| *l == m).unwrap_or(usize::MAX);
+    let upward: Vec<String> = graph
+        .iter()
+        .flat_map(|(a, to)| to.iter().map(move |(b, at)| (a, b, at)))
+        .filter(|(a, b, _)| layer(b) >= layer(a))
+        .map(|(a, b, at)| format!("  {a} -> {b} ({at})"))
+        .collect();
+    assert!(
+        upward.is_empty(),
+        "references to a higher layer (LAYERS, docs/architecture.md):\n{}",
+        upward.join("\n")
+    );
+    // the modules of the last session are seen: export reads compiled systems, the model
+    // reader reads files through io, a submodel expands through the component registry
+    for (a, b) in [("export", "compile"), ("model", "io"), ("diagram", "io")] {
+        assert!(
+            graph.get(a).is_some_and(|e| e.contains_key(b)),
+            "the scan should find {a} -> {b}; graph: {graph:#?}"
+        );
+    }
+    let sub = fs::read_to_string(src.join("model/submodel.rs")).expect("model/submodel.rs");
+    let (code, _) = without_tests(&strip(&sub));
+    let refs: Vec<String> = referenced(&code).into_iter().map(|(n, _)| n).collect();
+    assert!(
+        refs.iter().any(|r| r == "components") && refs.iter().any(|r| r == "spec"),
+        "model/submodel.rs refers to components and spec: {refs:?}"
+    );
 }
 
 #[test]
