@@ -1,6 +1,7 @@
 //! `powerbond sweep` and `powerbond merge`: the arguments, the progress bar, the printed
-//! summary and the plots of a sweep; planning, running, the table and merging are the
-//! library's [`powerbond::sweep`]. See docs/sweeps.md.
+//! summary and the files of a sweep; planning, running, the table and merging are the
+//! library's [`powerbond::sweep`], the job files of `--emit` its `sweep::cluster`, the
+//! figures `powerbond-plot`'s. See docs/sweeps.md.
 
 use crate::{bad_input, plot, progress, Failure};
 use anyhow::{anyhow, Context};
