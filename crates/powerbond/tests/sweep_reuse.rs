@@ -88,6 +88,12 @@ fn shaker_sweep_equals_a_rebuild_per_run() {
         .expect("the sweep runs");
     assert_eq!(out.rows, 6);
     assert_eq!(out.failed, 0, "{}", out.table);
+    // one build per thread: the other runs set their values on the built model
+    assert!(
+        out.builds <= 2,
+        "{} builds for 6 runs on 2 threads",
+        out.builds
+    );
     let set = |r: usize| -> Vec<(String, String)> {
         let vals = sw.plan.values(r);
         sw.plan
@@ -191,6 +197,94 @@ fn units_derived_and_bad_values_behave_as_set() {
         .run(&SweepRunOptions::default(), &mut |_| {})
         .expect("the sweep runs");
     assert_eq!(out.failed, 1, "{}", out.table);
+    assert_eq!(out.builds, 2, "a sign change builds");
     let set = |r: usize| vec![("c".to_string(), ["0.5", "-0.5"][r].to_string())];
     assert_rebuild_equal(&bad, &ex, &source, &out.table, &set);
+}
+
+const RC2: &str = r#"
+[model]
+name = "rc2"
+[parameters]
+r = "2 Pa*s/m^3"
+c = "0.5 m^3/Pa"
+c0 = "0.1 m^3/Pa"
+c_eff = "c - c0"
+[elements]
+S = { type = "Sf", flow = "1 m^3/s" }
+J = { type = "0" }
+C = { type = "C", C = "c_eff" }
+R = { type = "R", R = "r" }
+[bonds]
+b0 = "S -> J"
+b1 = "J -> C"
+b2 = "J -> R"
+[outputs]
+p = "C.e"
+[simulation]
+t_end = 2.0
+dt_out = 0.1
+rtol = 1e-9
+atol = 1e-12
+"#;
+
+const RC2_EXP: &str = r#"
+[experiment]
+name = "rc2"
+model = "rc2.toml"
+[[acceptance]]
+metric = "final"
+signal = "p"
+max = 100
+"#;
+
+static RC2_FILES: &[(&str, &str)] = &[("rc2.toml", RC2)];
+
+/// Without a build per run, a run whose values the build would refuse still fails with
+/// the build's message: a capacitance `c - c0` that a positive `c` makes negative. On
+/// one thread, the first run builds, the refused one builds (for its message) and the
+/// others do not; the final pressures are the analytic r q (1 - exp(-t / (r C))).
+#[test]
+fn a_refused_value_fails_as_a_build_would_without_a_build_per_run() {
+    let ex = experiment::read_experiment_str("rc2-exp.toml", RC2_EXP).expect("the experiment");
+    let source = experiment::EmbeddedSource { files: RC2_FILES };
+    let sw = Sweep::new(SweepSpec {
+        vary: vec!["c=0.5,0.05,0.3,0.7".into()],
+        ..SweepSpec::new(&ex, &source, RC2_EXP)
+    })
+    .expect("the sweep plans");
+    let out = sw
+        .run(
+            &SweepRunOptions {
+                jobs: Some(1),
+                ..SweepRunOptions::default()
+            },
+            &mut |_| {},
+        )
+        .expect("the sweep runs");
+    assert_eq!(out.rows, 4);
+    assert_eq!(out.failed, 1, "{}", out.table);
+    assert_eq!(out.builds, 2, "{}", out.table);
+    let t = Table::parse(&out.table, "sweep.csv".as_ref()).expect("the table parses");
+    assert!(
+        t.column_text("message")[1].contains("must be positive"),
+        "{}",
+        out.table
+    );
+    let set = |r: usize| {
+        vec![(
+            "c".to_string(),
+            ["0.5", "0.05", "0.3", "0.7"][r].to_string(),
+        )]
+    };
+    assert_rebuild_equal(&sw, &ex, &source, &out.table, &set);
+    for (k, c) in [(0usize, 0.5f64), (2, 0.3), (3, 0.7)] {
+        let p = t.column("final(p)")[k];
+        let cap = c - 0.1;
+        let exact = 2.0 * (1.0 - (-2.0 / (2.0 * cap)).exp());
+        assert!(
+            (p - exact).abs() < 1e-6 * exact,
+            "c = {c}: {p} against {exact}"
+        );
+    }
 }

@@ -2,7 +2,7 @@
 //!
 //! The format is TOML, described with examples in docs/model-format.md.
 
-mod build;
+pub(crate) mod build;
 pub mod catalogue;
 pub mod submodel;
 mod toml;

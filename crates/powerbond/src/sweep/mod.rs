@@ -295,6 +295,14 @@ pub struct SweepOutcome {
     /// Runs stopped or never started because the sweep was interrupted
     /// ([`SweepRunOptions::cancel`]); status `interrupted` in the table.
     pub interrupted: usize,
+    /// Runs that built the model from its text. The other runs of a time or frequency
+    /// experiment set their values on a model and a compiled system a worker thread
+    /// already has (docs/sweeps.md, "Compile once, run many"): a run builds when it is
+    /// its thread's first of a structure, when the build's checks of its values cannot
+    /// be replayed without it (a sign change, a value the build refuses: the run then
+    /// fails with the build's message) or when a value is zero. Band and ILC runs build
+    /// their models themselves and are not counted.
+    pub builds: usize,
 }
 
 /// A planned sweep.
@@ -621,13 +629,14 @@ impl Sweep {
         };
         let threads = self.threads(opts);
         let next = AtomicUsize::new(0);
+        let builds = AtomicUsize::new(0);
         let (tx, rx) = std::sync::mpsc::channel::<Result<Row, SweepError>>();
         let mut rows: Vec<Row> = Vec::with_capacity(indices.len());
         let mut first_err: Option<SweepError> = None;
         std::thread::scope(|scope| {
             for _ in 0..threads {
                 let tx = tx.clone();
-                let (ctx, next, indices) = (&ctx, &next, &indices);
+                let (ctx, next, indices, builds) = (&ctx, &next, &indices, &builds);
                 scope.spawn(move || {
                     let mut worker = Worker::default();
                     loop {
@@ -644,6 +653,7 @@ impl Sweep {
                             break;
                         }
                     }
+                    builds.fetch_add(worker.builds, Ordering::Relaxed);
                 });
             }
             drop(tx);
@@ -696,6 +706,7 @@ impl Sweep {
             failed: rows.iter().filter(|r| r.failed).count(),
             passed: rows.iter().filter(|r| r.all_pass).count(),
             interrupted: rows.iter().filter(|r| r.interrupted).count(),
+            builds: builds.load(Ordering::Relaxed),
         })
     }
 }

@@ -439,6 +439,9 @@ fn transfer_function(ctx: &mut Ctx, blk: &mut BlockIn<'_>) -> Result<E, ModelErr
     }
     let n = den.len() - 1; // order
     let a_n = den[0];
+    if ctx.param_value(a_n).is_some() {
+        ctx.checks.push(super::ctx::ValueCheck::NonZero(a_n));
+    }
     if ctx.param_value(a_n) == Some(0.0) {
         return Err(err(
             ErrorKind::NonPhysical,
@@ -495,6 +498,7 @@ fn limiter(ctx: &mut Ctx, blk: &mut BlockIn<'_>) -> Result<E, ModelError> {
     let lo = blk.need(ctx, "min")?;
     let hi = blk.need(ctx, "max")?;
     if let (Some(l), Some(h)) = (ctx.param_value(lo), ctx.param_value(hi)) {
+        ctx.checks.push(super::ctx::ValueCheck::NotAbove(lo, hi));
         if l > h {
             return Err(err(
                 ErrorKind::NonPhysical,

@@ -39,6 +39,61 @@ pub(super) struct Ctx {
     pub(super) model: Model,
     /// What each name of the model's expressions stands for.
     pub(super) names: HashMap<String, Ref>,
+    /// The checks made so far on values of parameter-only expressions, to be replayed
+    /// on other parameter values without a build ([`super::revalue`]).
+    pub(super) checks: Vec<ValueCheck>,
+}
+
+/// A check the build made on the value of a parameter-only expression (or of one
+/// parameter): [`super::revalue::Revalue`] replays it on new parameter values. Each
+/// rule's `fails` is the one the build's message comes from.
+#[derive(Clone, Debug)]
+pub(crate) enum ValueCheck {
+    /// Positive and finite (or zero too with `allow_zero`): [`positive_fails`].
+    Positive(E, bool),
+    /// Not zero (a transfer function's leading denominator coefficient).
+    NonZero(E),
+    /// Finite and not zero (a TF or GY ratio): [`ratio_fails`].
+    FiniteNonZero(E),
+    /// The first not above the second (a limiter's min and max).
+    NotAbove(E, E),
+    /// Parameter number `.0` in a submodel's declared range (`min`, `max`, SI).
+    Range(usize, Option<f64>, Option<f64>),
+}
+
+/// The rule of [`ValueCheck::Positive`].
+pub(super) fn positive_fails(v: f64, allow_zero: bool) -> bool {
+    !v.is_finite() || v < 0.0 || (!allow_zero && v == 0.0)
+}
+
+/// The rule of [`ValueCheck::FiniteNonZero`].
+pub(super) fn ratio_fails(r: f64) -> bool {
+    r == 0.0 || !r.is_finite()
+}
+
+/// The rule of [`ValueCheck::Range`] (the messages are [`crate::model::submodel`]'s).
+pub(super) fn range_fails(x: f64, min: Option<f64>, max: Option<f64>) -> bool {
+    min.is_some_and(|m| x < m || x.is_nan()) || max.is_some_and(|m| x > m || x.is_nan())
+}
+
+impl ValueCheck {
+    /// Whether the check fails with the parameter values `params` (every parameter, in
+    /// the model's order, derived ones included).
+    pub(crate) fn fails(&self, pool: &Pool, params: &[f64]) -> bool {
+        let at = |e: E| {
+            pool.eval(e, &|v| match v {
+                Var::Param(i) => params[i as usize],
+                _ => f64::NAN,
+            })
+        };
+        match *self {
+            ValueCheck::Positive(e, allow_zero) => positive_fails(at(e), allow_zero),
+            ValueCheck::NonZero(e) => at(e) == 0.0,
+            ValueCheck::FiniteNonZero(e) => ratio_fails(at(e)),
+            ValueCheck::NotAbove(a, b) => at(a) > at(b),
+            ValueCheck::Range(i, min, max) => range_fails(params[i], min, max),
+        }
+    }
 }
 
 /// An error at `loc`.
@@ -178,15 +233,15 @@ impl Ctx {
 
     /// Check that a parameter-only expression is positive (or non-negative).
     pub(super) fn check_positive(
-        &self,
+        &mut self,
         e: E,
         loc: &Loc,
         what: &str,
         allow_zero: bool,
     ) -> Result<(), ModelError> {
         if let Some(v) = self.param_value(e) {
-            let bad = !v.is_finite() || v < 0.0 || (!allow_zero && v == 0.0);
-            if bad {
+            self.checks.push(ValueCheck::Positive(e, allow_zero));
+            if positive_fails(v, allow_zero) {
                 let need = if allow_zero {
                     "zero or positive"
                 } else {

@@ -659,7 +659,8 @@ fn two_port(ctx: &mut Ctx, inp: &ElementIn<'_>, is_tf: bool) -> Result<ElementKi
     };
     let x = ctx.expr(&v, &[], rdim, &inp.what("ratio"))?;
     if let Some(r) = ctx.param_value(x) {
-        if r == 0.0 || !r.is_finite() {
+        ctx.checks.push(super::ctx::ValueCheck::FiniteNonZero(x));
+        if super::ctx::ratio_fails(r) {
             return Err(err(
                 ErrorKind::NonPhysical,
                 &v.loc,

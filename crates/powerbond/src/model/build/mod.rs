@@ -18,6 +18,7 @@ mod ctx;
 mod elements;
 mod outputs;
 mod params;
+pub(crate) mod revalue;
 
 use crate::graph::{Loc, Model};
 use crate::spec::{ModelError, ModelSpec};
@@ -38,10 +39,16 @@ pub const BLOCK_TYPES: &str = "constant, gain, sum, product, integrator, first_o
 /// An error inside a submodel names the chain of instances
 /// (`in instance 'axis' (lib/axis.toml:8:5): ...`).
 pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
+    build_checked(spec).map(|(m, _)| m)
+}
+
+/// [`build`], and the checks it made on parameter values, for
+/// [`revalue::Revalue`] to replay on other values of the parameters.
+pub(crate) fn build_checked(spec: &ModelSpec) -> Result<(Model, Vec<ctx::ValueCheck>), ModelError> {
     build_flat(spec).map_err(|e| super::submodel::with_chain(spec, e))
 }
 
-fn build_flat(spec: &ModelSpec) -> Result<Model, ModelError> {
+fn build_flat(spec: &ModelSpec) -> Result<(Model, Vec<ctx::ValueCheck>), ModelError> {
     let mut spec = spec.clone();
     crate::components::expand_all(&mut spec)?;
     params::apply_overrides(&mut spec)?;
@@ -61,6 +68,7 @@ fn build_flat(spec: &ModelSpec) -> Result<Model, ModelError> {
             ..Default::default()
         },
         names: HashMap::new(),
+        checks: Vec::new(),
     };
     if spec.name.is_empty() {
         ctx.model.name = std::path::Path::new(&file)
@@ -71,7 +79,8 @@ fn build_flat(spec: &ModelSpec) -> Result<Model, ModelError> {
 
     let seen = params::check_names(&spec, &floc)?;
     params::params(&mut ctx, &spec, &seen, &floc)?;
-    check_bounds(&ctx.model, &spec)?;
+    let ranges = check_bounds(&ctx.model, &spec)?;
+    ctx.checks.extend(ranges);
     let defs = elements::declare(&mut ctx, &spec, &floc)?;
     let kinds: Vec<elements::Kind> = defs.iter().map(|d| d.kind).collect();
     bonds::connect(&mut ctx, &spec, &kinds, &floc)?;
@@ -85,13 +94,17 @@ fn build_flat(spec: &ModelSpec) -> Result<Model, ModelError> {
     blocks::check_depth(&ctx.model)?;
     outputs::outputs(&mut ctx, &spec, &floc)?;
     crate::dims::check(&spec, &ctx.model)?;
-    Ok(ctx.model)
+    Ok((ctx.model, ctx.checks))
 }
 
-/// The declared ranges of submodel parameters, on the values after `--set`.
-fn check_bounds(model: &Model, spec: &ModelSpec) -> Result<(), ModelError> {
+/// The declared ranges of submodel parameters, on the values after `--set`; returns
+/// them as checks to replay.
+fn check_bounds(model: &Model, spec: &ModelSpec) -> Result<Vec<ctx::ValueCheck>, ModelError> {
+    let mut checks = Vec::new();
     for b in &spec.bounds {
-        if let Some(p) = model.params.iter().find(|p| p.name == b.name) {
+        if let Some(i) = model.params.iter().position(|p| p.name == b.name) {
+            let p = &model.params[i];
+            checks.push(ctx::ValueCheck::Range(i, b.min, b.max));
             let (inst, name) = b.name.rsplit_once('.').unwrap_or(("", &b.name));
             let loc = spec
                 .params
@@ -103,7 +116,7 @@ fn check_bounds(model: &Model, spec: &ModelSpec) -> Result<(), ModelError> {
             super::submodel::range(inst, name, p.value, b.min, b.max, &b.unit, &loc)?;
         }
     }
-    Ok(())
+    Ok(checks)
 }
 
 #[cfg(test)]
