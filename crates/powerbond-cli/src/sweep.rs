@@ -95,6 +95,10 @@ pub struct SweepArgs {
     /// Threshold of --verify (default 1e-3).
     #[arg(long, value_name = "FRACTION", requires = "verify")]
     pub verify_threshold: Option<f64>,
+    /// `parquet`: also write the table as Apache Parquet (sweep.parquet beside
+    /// sweep.csv; units in the file's metadata, docs/sweeps.md). `merge` reads the CSV.
+    #[arg(long, value_name = "csv|parquet", default_value = "csv", value_parser = ["csv", "parquet"])]
+    pub table_format: String,
 }
 
 /// The arguments of `powerbond merge`.
@@ -232,6 +236,12 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
     crate::output::save(&file, outcome.table.as_bytes())?;
     let parsed = Table::parse(&outcome.table, &file).map_err(sweep_failure)?;
     let mut written = vec![file.display().to_string()];
+    if a.table_format == "parquet" {
+        let pq = file.with_extension("parquet");
+        let bytes = powerbond::sweep::parquet::to_parquet(&parsed).map_err(sweep_failure)?;
+        crate::output::save(&pq, &bytes)?;
+        written.push(pq.display().to_string());
+    }
     if shard.is_none() {
         for (m, p) in &plots {
             written.extend(draw_plot(&parsed, m, p, &a.out)?);

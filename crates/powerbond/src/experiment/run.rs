@@ -73,7 +73,43 @@ pub fn model_param_names(
         spec.set(k, v);
     }
     let model = crate::model::build(&spec)?;
-    Ok(model.params.iter().map(|p| p.name.clone()).collect())
+    let names = model.params.iter().map(|p| p.name.clone()).collect();
+    BUILT.with(|b| {
+        let mut b = b.borrow_mut();
+        if b.len() >= MAX_BUILT {
+            b.remove(0);
+        }
+        b.push((name, text, ex.set.clone(), model));
+    });
+    Ok(names)
+}
+
+/// Most models [`model_param_names`] keeps for the runs that follow it.
+const MAX_BUILT: usize = 16;
+
+/// A model built by [`model_param_names`]: model name, model text, overrides, model.
+type Built = (String, String, Vec<(String, String)>, crate::graph::Model);
+
+thread_local! {
+    /// The models [`model_param_names`] built on this thread (model name, model text,
+    /// overrides, model): a front-end that asks for the names before it runs the
+    /// experiment would otherwise build the model twice (a sixth of the instructions of
+    /// `powerbond run` of the shaker's step). [`run_controlled`] takes the one built from
+    /// the same text with the same overrides instead of building it again; a build is a
+    /// function of these (and of the submodel files, read a moment before).
+    static BUILT: std::cell::RefCell<Vec<Built>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// The model [`model_param_names`] built from `text` (named `name`) with the overrides
+/// `set`, taken from its store; None when there is none.
+fn take_built(name: &str, text: &str, set: &[(String, String)]) -> Option<crate::graph::Model> {
+    BUILT.with(|b| {
+        let mut b = b.borrow_mut();
+        let k = b
+            .iter()
+            .position(|(n, t, s, _)| n == name && t == text && s.as_slice() == set)?;
+        Some(b.remove(k).3)
+    })
 }
 
 /// Run an experiment; `extra_set` are overrides from the command line, applied after the
@@ -134,11 +170,17 @@ pub fn run_controlled(
     }
     let start = std::time::Instant::now();
     let (text, name) = source.model_text(&ex.model)?;
-    let mut spec = crate::model::read_model_str(&name, &text)?;
-    for (k, v) in ex.set.iter().chain(extra_set) {
-        spec.set(k, v);
-    }
-    let model = crate::model::build(&spec)?;
+    let set: Vec<(String, String)> = ex.set.iter().chain(extra_set).cloned().collect();
+    let model = match take_built(&name, &text, &set) {
+        Some(m) => m,
+        None => {
+            let mut spec = crate::model::read_model_str(&name, &text)?;
+            for (k, v) in &set {
+                spec.set(k, v);
+            }
+            crate::model::build(&spec)?
+        }
+    };
     let sys = compile_for(ex, &model)?;
     let mut result = run_compiled(ex, &model, &sys, control)?;
     result.seconds = start.elapsed().as_secs_f64();

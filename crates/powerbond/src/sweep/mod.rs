@@ -79,6 +79,7 @@
 
 pub mod cluster;
 mod columns;
+pub mod parquet;
 pub mod plan;
 mod run;
 pub mod table;
