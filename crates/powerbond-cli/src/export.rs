@@ -27,7 +27,7 @@ enum What {
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
-    /// Write the model as a Functional Mock-up Unit (FMI 2.0; model exchange and/or
+    /// Write the model as a Functional Mock-up Unit (FMI 3.0 or 2.0; model exchange and/or
     /// co-simulation) with its sources, a binary for this machine and the model file.
     Fmu {
         /// Model file (TOML).
@@ -35,8 +35,8 @@ enum What {
         /// The FMU to write (.fmu).
         #[arg(long, short)]
         out: PathBuf,
-        /// FMI version (only 2 is implemented).
-        #[arg(long, default_value = "2")]
+        /// FMI version: 3 (FMI 3.0) or 2 (FMI 2.0, for importers that read only 2.0).
+        #[arg(long, default_value = "3")]
         fmi: u32,
         /// Interfaces: model exchange, co-simulation or both.
         #[arg(long, value_enum, default_value = "both")]
@@ -117,11 +117,15 @@ pub fn export(a: ExportArgs) -> Result<(), Failure> {
             set,
         } => {
             crate::output::refuse_input(&out, &[&file], "--out")?;
-            if fmi != 2 {
-                return Err(bad_input(anyhow::anyhow!(
-                    "--fmi {fmi}: only FMI 2.0 is implemented (--fmi 2)"
-                )));
-            }
+            let version = match fmi {
+                3 => ex::fmu::FmiVersion::V3,
+                2 => ex::fmu::FmiVersion::V2,
+                _ => {
+                    return Err(bad_input(anyhow::anyhow!(
+                        "--fmi {fmi}: expected 3 (FMI 3.0) or 2 (FMI 2.0)"
+                    )))
+                }
+            };
             if !(step > 0.0 && step.is_finite()) {
                 return Err(bad_input(anyhow::anyhow!(
                     "--step {step}: expected a positive number of seconds"
@@ -129,6 +133,7 @@ pub fn export(a: ExportArgs) -> Result<(), Failure> {
             }
             let (model, sys) = load(&file, &set)?;
             let opts = ex::fmu::FmuOptions {
+                fmi: version,
                 kind: match kind {
                     KindArg::Me => ex::fmu::Kind::ModelExchange,
                     KindArg::Cs => ex::fmu::Kind::CoSimulation,

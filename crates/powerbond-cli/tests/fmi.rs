@@ -1,7 +1,7 @@
 //! FMUs checked by an independent importer, FMPy (installed into target/pyenv by
 //! crates/powerbond-py/setup.sh, which .ci/run runs before cargo's tests):
 //! - `fmpy.validation.validate_fmu` finds no problem in the FMUs of the shaker scenarios and
-//!   every example model (FMI 2.0, model exchange and co-simulation in one FMU);
+//!   every example model (FMI 3.0 and 2.0, model exchange and co-simulation in one FMU);
 //! - FMPy's model exchange (its CVODE, rtol 1e-6; 1e-10 for the relief scenario, the full
 //!   circuit and the two tank models, where CVODE at 1e-6 is not that accurate itself)
 //!   reproduces `powerbond simulate` (rtol 1e-9) within 1e-4 of each output's range on the
@@ -11,7 +11,8 @@
 //!   the shaker step;
 //! - a start value set through FMPy changes the result as `--set` does.
 //!
-//! Each model is exported once and every check runs in one Python process. Without FMPy the
+//! Every check runs on the FMI 3.0 and the FMI 2.0 FMU of each model. Each model is exported
+//! once per version and every check runs in one Python process. Without FMPy the
 //! test fails and says how to install it, unless `POWERBOND_SKIP_FMPY=1`.
 
 mod common;
@@ -110,7 +111,9 @@ fn model_sim(model: &str) -> (f64, f64) {
 }
 
 const SCRIPT: &str = r#"
-import sys, csv, numpy as np
+import sys, os, csv, zipfile, numpy as np
+import fmpy
+from lxml import etree
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
@@ -131,6 +134,13 @@ for line in open(sys.argv[1]):
             start_values[k] = float(v)
     if what == 'validate':
         problems = validate_fmu(fmu)
+        # FMI 3: sources/buildDescription.xml against the standard's schema (shipped by FMPy)
+        with zipfile.ZipFile(fmu) as zf:
+            if 'fmiVersion="3.0"' in zf.read('modelDescription.xml').decode():
+                schema = etree.XMLSchema(etree.parse(os.path.join(os.path.dirname(fmpy.__file__), 'schema', 'fmi3', 'fmi3BuildDescription.xsd')))
+                doc = etree.fromstring(zf.read('sources/buildDescription.xml'))
+                if not schema.validate(doc):
+                    problems.append('buildDescription.xml: ' + str(schema.error_log))
         print('VALIDATE|%s|%d|%s' % (name, len(problems), ' / '.join(problems).replace('\n', ' ')))
         continue
     names, data = read_ref(ref)
@@ -158,6 +168,15 @@ for line in open(sys.argv[1]):
         err = np.abs(y - ref_col).max()
         print('CMP|%s|%s|%s|%.3e|%.3e' % (name, what, col, err, rng))
 "#;
+
+/// The FMI versions every FMU check runs on.
+const VERSIONS: [&str; 2] = ["3", "2"];
+
+/// `DIR/NAME-fmiV.fmu` for `DIR/NAME.fmu`.
+fn versioned(fmu: &Path, ver: &str) -> PathBuf {
+    let stem = fmu.file_stem().unwrap().to_string_lossy();
+    fmu.with_file_name(format!("{stem}-fmi{ver}.fmu"))
+}
 
 struct Case {
     name: String,
@@ -234,25 +253,34 @@ fn fmus_pass_fmpy_validation_and_reproduce_powerbond() {
             1e-6
         }
     };
+    // every check on the FMUs of both versions: `name/fmiV` in the report
     let line = |name: &str, fmu: &Path, r: &Path, t: f64, dt: f64, what: &str, st: &str| {
-        format!(
-            "{name}|{}|{}|{t}|{dt}|{what}|{st}|{:e}\n",
-            fmu.display(),
-            r.display(),
-            rtol_for(name)
-        )
+        let mut l = String::new();
+        for ver in VERSIONS {
+            l += &format!(
+                "{name}/fmi{ver}|{}|{}|{t}|{dt}|{what}|{st}|{:e}\n",
+                versioned(fmu, ver).display(),
+                r.display(),
+                rtol_for(name)
+            );
+        }
+        l
     };
     // every example: validation; the verification models also against simulate
     for m in &models {
         let stem = m.file_stem().unwrap().to_string_lossy().into_owned();
         let fmu = d.join(format!("{stem}.fmu"));
-        powerbond(&[
-            "export",
-            "fmu",
-            m.to_str().unwrap(),
-            "--out",
-            fmu.to_str().unwrap(),
-        ]);
+        for ver in VERSIONS {
+            powerbond(&[
+                "export",
+                "fmu",
+                m.to_str().unwrap(),
+                "--fmi",
+                ver,
+                "--out",
+                versioned(&fmu, ver).to_str().unwrap(),
+            ]);
+        }
         lines += &line(&stem, &fmu, Path::new(""), 0.0, 0.0, "validate", "");
         if m.to_string_lossy().contains("verification") {
             let rel = m
@@ -288,7 +316,12 @@ fn fmus_pass_fmpy_validation_and_reproduce_powerbond() {
             args.push("--set".into());
             args.push(s.clone());
         }
-        powerbond(&args.iter().map(|s| s.as_str()).collect::<Vec<_>>());
+        for ver in VERSIONS {
+            let mut a = args.clone();
+            a[4] = versioned(&fmu, ver).to_string_lossy().into_owned();
+            a.extend(["--fmi".to_string(), ver.to_string()]);
+            powerbond(&a.iter().map(|s| s.as_str()).collect::<Vec<_>>());
+        }
         lines += &line(&c.name, &fmu, Path::new(""), 0.0, 0.0, "validate", "");
         let r = d.join(format!("{}.csv", c.name));
         let mut sim = vec![
@@ -408,9 +441,9 @@ fn export_refusals_leave_no_partial_output() {
         }
         c.output().unwrap()
     };
-    let o = run(&["--fmi", "3"], None);
+    let o = run(&["--fmi", "4"], None);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("only FMI 2.0"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("expected 3 (FMI 3.0) or 2 (FMI 2.0)"));
     assert!(!fmu.exists());
     let o = run(&["--step", "0"], None);
     assert_eq!(o.status.code(), Some(2));

@@ -280,49 +280,62 @@ fn generated_c_matches_the_native_system_for_every_example() {
     }
 }
 
-/// The FMU's sources (model and FMI 2.0 wrapper) compile under -Werror too, for a model
-/// with events, time events and tables (the shaker) and one with nonlinear loops.
+/// The FMU's sources (model and FMI 3.0 / 2.0 wrapper) compile under -Werror too, for a
+/// model with events, time events and tables (the shaker) and one with nonlinear loops.
 #[test]
 fn fmu_sources_compile_cleanly() {
-    use powerbond::export::fmu::{fmu_files, FmuOptions};
+    use powerbond::export::fmu::{fmu_files, FmiVersion, FmuOptions};
     let tmp = tempfile::tempdir().unwrap();
     for m in [
         "examples/shaker/models/simplified.toml",
         "examples/verification/tank_two_orifices.toml",
     ] {
-        let model = powerbond::model::load(&root().join(m)).unwrap();
-        let sys = compile(&model, &CompileOptions::default()).unwrap();
-        let f = fmu_files(&model, &sys, &FmuOptions::default()).unwrap();
-        let pf = &f.code.prefix;
-        let d = tmp.path();
-        std::fs::write(d.join(format!("{pf}.h")), &f.code.header).unwrap();
-        std::fs::write(d.join(format!("{pf}.c")), &f.code.source).unwrap();
-        std::fs::write(d.join("fmi2.c"), &f.wrapper).unwrap();
-        let out = Command::new(cc())
-            .args([
-                "-std=c99",
-                "-Wall",
-                "-Wextra",
-                "-pedantic",
-                "-Werror",
-                "-O2",
-                "-fPIC",
-            ])
-            .args(["-shared", "-o"])
-            .arg(d.join(format!("{pf}.so")))
-            .arg(d.join("fmi2.c"))
-            .arg(d.join(format!("{pf}.c")))
-            .arg("-lm")
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{m}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        // the description names every variable once, escaped
-        assert!(f.description.contains("fmiVersion=\"2.0\""));
-        assert!(!f.description.contains("&&"));
+        for (fmi, version) in [(FmiVersion::V3, "3.0"), (FmiVersion::V2, "2.0")] {
+            let model = powerbond::model::load(&root().join(m)).unwrap();
+            let sys = compile(&model, &CompileOptions::default()).unwrap();
+            let opts = FmuOptions {
+                fmi,
+                ..FmuOptions::default()
+            };
+            let f = fmu_files(&model, &sys, &opts).unwrap();
+            let pf = &f.code.prefix;
+            let d = tmp.path();
+            std::fs::write(d.join(format!("{pf}.h")), &f.code.header).unwrap();
+            std::fs::write(d.join(format!("{pf}.c")), &f.code.source).unwrap();
+            std::fs::write(d.join(&f.wrapper_name), &f.wrapper).unwrap();
+            let out = Command::new(cc())
+                .args([
+                    "-std=c99",
+                    "-Wall",
+                    "-Wextra",
+                    "-pedantic",
+                    "-Werror",
+                    "-O2",
+                    "-fPIC",
+                ])
+                .args(["-shared", "-o"])
+                .arg(d.join(format!("{pf}.so")))
+                .arg(d.join(&f.wrapper_name))
+                .arg(d.join(format!("{pf}.c")))
+                .arg("-lm")
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{m} FMI {version}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert!(f.description.contains(&format!("fmiVersion=\"{version}\"")));
+            assert!(!f.description.contains("&&"));
+            // FMI 3 lists its sources for the importer's build
+            if fmi == FmiVersion::V3 {
+                let bd = f.build_description.as_deref().unwrap();
+                assert!(bd.contains(&format!("<SourceFile name=\"{pf}.c\"/>")));
+                assert!(bd.contains("<SourceFile name=\"fmi3.c\"/>"));
+            } else {
+                assert!(f.build_description.is_none());
+            }
+        }
     }
 }
 

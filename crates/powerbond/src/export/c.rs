@@ -202,6 +202,30 @@ pub fn generate(model: &Model, sys: &System) -> Result<CCode, ExportError> {
         }
     }
     let _ = zero;
+    // the outputs by the states (over their structural non-zeros) and by the loop unknowns
+    let mut oj_pat = Vec::new();
+    let mut oj = Vec::new();
+    let mut oz_pat = Vec::new();
+    let mut oz = Vec::new();
+    for (i, &y) in v.outputs.iter().enumerate() {
+        for w in pool.vars_of(&[y]) {
+            let (d, is_loop, k) = match w {
+                Var::State(j) => (pool.diff(y, Var::State(j)), false, j as usize),
+                Var::Loop(k) => (pool.diff(y, Var::Loop(k)), true, k as usize),
+                _ => continue,
+            };
+            if pool.is_const(d, 0.0) {
+                continue;
+            }
+            if is_loop {
+                oz_pat.push((i, k));
+                oz.push(d);
+            } else {
+                oj_pat.push((i, k));
+                oj.push(d);
+            }
+        }
+    }
 
     // ---- names
     let mut taken: FxHashSet<String> = FxHashSet::default();
@@ -224,6 +248,8 @@ pub fn generate(model: &Model, sys: &System) -> Result<CCode, ExportError> {
         .chain(&res_z)
         .chain(&res_x)
         .chain(&rhs_z)
+        .chain(&oj)
+        .chain(&oz)
         .copied()
         .collect();
     let order = pool.reachable(&dynamic_roots);
@@ -363,6 +389,8 @@ pub fn generate(model: &Model, sys: &System) -> Result<CCode, ExportError> {
     let res_z_body = gen(&res_z, &|i| format!("a[{i}]"), &lv);
     let res_x_body = gen(&res_x, &|i| format!("a[{i}]"), &lv);
     let rhs_z_body = gen(&rhs_z, &|i| format!("a[{i}]"), &lv);
+    let oj_body = gen(&oj, &|i| format!("a[{i}]"), &lv);
+    let oz_body = gen(&oz, &|i| format!("a[{i}]"), &lv);
 
     let sizes = CSizes {
         states: n,
@@ -530,6 +558,11 @@ pub fn generate(model: &Model, sys: &System) -> Result<CCode, ExportError> {
         );
     }
     s.push_str(&public_text(pf));
+    s.push_str(&fun("eval_out_jac", ", double *a", &oj_body));
+    if m > 0 && !oz_pat.is_empty() {
+        s.push_str(&fun("eval_out_z", ", double *a", &oz_body));
+    }
+    s.push_str(&output_directional_text(pf, &oj_pat, &oz_pat, m));
     s.push_str(&steppers_text(pf));
     Ok(CCode {
         prefix: prefix.clone(),
@@ -537,6 +570,56 @@ pub fn generate(model: &Model, sys: &System) -> Result<CCode, ExportError> {
         source: s,
         sizes,
     })
+}
+
+/// `PREFIX_output_directional`: (dy/dx) v = Y_x v + Y_z (Z_x v).
+fn output_directional_text(
+    pf: &str,
+    oj_pat: &[(usize, usize)],
+    oz_pat: &[(usize, usize)],
+    m: usize,
+) -> String {
+    let list = |v: Vec<usize>| {
+        if v.is_empty() {
+            "0".to_string()
+        } else {
+            v.iter()
+                .map(|a| a.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    let (noj, noz) = (oj_pat.len(), oz_pat.len());
+    let mut s = format!(
+        "static const int {pf}_oj_row[{}] = {{{}}};\nstatic const int {pf}_oj_col[{}] = {{{}}};\n",
+        len1(noj),
+        list(oj_pat.iter().map(|p| p.0).collect()),
+        len1(noj),
+        list(oj_pat.iter().map(|p| p.1).collect()),
+    );
+    let loops = if m > 0 && noz > 0 {
+        let _ = write!(
+            s,
+            "static const int {pf}_oz_row[{}] = {{{}}};\nstatic const int {pf}_oz_z[{}] = {{{}}};\n",
+            len1(noz),
+            list(oz_pat.iter().map(|p| p.0).collect()),
+            len1(noz),
+            list(oz_pat.iter().map(|p| p.1).collect()),
+        );
+        format!(
+            "  {{\n    double zv[{m}], b[{noz}];\n    if ({pf}_loop_dir(m, t, x, v, zv) != 0) {{ {pf}_fill_nan(yv, {pf}_N_OUTPUTS); return -1; }}\n    {pf}_eval_out_z(m, t, x, m->z, b);\n    for (k = 0; k < {noz}; k++) yv[{pf}_oz_row[k]] += b[k] * zv[{pf}_oz_z[k]];\n  }}\n"
+        )
+    } else if m > 0 {
+        format!("  (void){pf}_loop_dir;\n")
+    } else {
+        String::new()
+    };
+    let _ = write!(
+        s,
+        "\nint {pf}_output_directional({pf}_model *m, double t, const double *x, const double *v, double *yv)\n{{\n  double a[{}];\n  int k;\n  for (k = 0; k < {pf}_N_OUTPUTS; k++) yv[k] = 0.0;\n  if ({pf}_solve_loops(m, t, x) != 0) {{ {pf}_fill_nan(yv, {pf}_N_OUTPUTS); return -1; }}\n  {pf}_eval_out_jac(m, t, x, m->z, a);\n  for (k = 0; k < {noj}; k++) yv[{pf}_oj_row[k]] += a[k] * v[{pf}_oj_col[k]];\n{loops}  return 0;\n}}\n\n",
+        len1(noj)
+    );
+    s
 }
 
 fn indent(b: &str) -> String {

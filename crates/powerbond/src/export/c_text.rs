@@ -106,6 +106,9 @@ int {pf}_jacobian({pf}_model *m, double t, const double *x, double *jac);
 int {pf}_jacobian_dense({pf}_model *m, double t, const double *x, double *J);
 /* Directional derivative J v. */
 int {pf}_directional({pf}_model *m, double t, const double *x, const double *v, double *jv);
+/* Directional derivative of the outputs by the states, (dy/dx) v, exact (with the loops'
+ * chain rule). */
+int {pf}_output_directional({pf}_model *m, double t, const double *x, const double *v, double *yv);
 /* One fixed step of h seconds from (t, x), x updated in place: classical RK4 and
  * linearly implicit Euler (I - h J) k = f, x += h k; -2 for a singular matrix. */
 int {pf}_step_rk4({pf}_model *m, double t, double *x, double h);
@@ -214,6 +217,8 @@ pub(super) fn newton_text(
         }
     }
     let pos = join(pos);
+    let rx_row = join(res_x_pat.iter().map(|&(i, _)| i.to_string()).collect());
+    let rx_col = join(res_x_pat.iter().map(|&(_, j)| j.to_string()).collect());
     format!(
         "/* Nonlinear algebraic loops through {els}: damped Newton with backtracking on the
  * residual norm from the last solution (at most 60 iterations, relative step 1e-12). */
@@ -221,6 +226,8 @@ static const int {pf}_rx_to_zx[{nrx1}] = {{{rx_to_zx}}};
 static const int {pf}_fz_row[{nfz1}] = {{{fz_row}}};
 static const int {pf}_fz_z[{nfz1}] = {{{fz_z}}};
 static const int {pf}_chain_pos[{npos1}] = {{{pos}}};
+static const int {pf}_rx_row[{nrx1}] = {{{rx_row}}};
+static const int {pf}_rx_col[{nrx1}] = {{{rx_col}}};
 
 int {pf}_solve_loops({pf}_model *m, double t, const double *x)
 {{
@@ -287,6 +294,20 @@ static void {pf}_chain_rule({pf}_model *m, double t, const double *x, double *ja
       if (v != 0.0 && p >= 0) jac[p] += v;
     }}
   (void){pf}_fz_row;
+}}
+
+/* zv = Z_x v = -R_z^-1 (R_x v), at the solved loop unknowns; 0, or -1 for a singular R_z. */
+static int {pf}_loop_dir({pf}_model *m, double t, const double *x, const double *v, double *zv)
+{{
+  double rx[{nrx1}], jz[{mm}];
+  int piv[{m}], i, k;
+  {pf}_res_x(m, t, x, m->z, rx);
+  {pf}_res_z(m, t, x, m->z, jz);
+  for (i = 0; i < {m}; i++) zv[i] = 0.0;
+  for (k = 0; k < {nrx}; k++) zv[{pf}_rx_row[k]] -= rx[k] * v[{pf}_rx_col[k]];
+  if (!pb_lu_factor(jz, piv, {m})) return -1;
+  pb_lu_apply(jz, piv, zv, {m});
+  return 0;
 }}
 
 ",

@@ -1,10 +1,13 @@
-//! Functional Mock-up Units (FMI 2.0, model exchange and co-simulation) from the C back end.
+//! Functional Mock-up Units (FMI 3.0 and 2.0, model exchange and co-simulation) from the C
+//! back end.
 //!
 //! An FMU is a zip archive with `modelDescription.xml`, the C sources under `sources/`
-//! (the model's [`super::c`] code and an FMI wrapper written here; the FMI declarations the
-//! wrapper needs are written out in it, no Modelica Association header is shipped), the
-//! shared library `binaries/linux64/PREFIX.so` compiled at export with the machine's C
-//! compiler, and the model's TOML under `resources/` for provenance.
+//! (the model's [`super::c`] code and an FMI wrapper written here, [`super::fmu2`] or
+//! [`super::fmu3`]; the FMI declarations the wrapper needs are written out in it, no
+//! Modelica Association header is shipped; FMI 3 adds `sources/buildDescription.xml`), the
+//! shared library compiled at export with the machine's C compiler
+//! (`binaries/x86_64-linux/PREFIX.so` for FMI 3, `binaries/linux64/PREFIX.so` for FMI 2),
+//! and the model's TOML under `resources/` for provenance.
 //!
 //! Variables: every parameter (given ones `causality="parameter"`, `variability="tunable"`
 //! with their SI start values; derived ones `calculatedParameter`), the co-simulation
@@ -17,7 +20,7 @@
 //! linearly implicit Euler) and locates a sign change of a switching function inside a
 //! step by bisection, stepping to just past it.
 
-use super::c::{CCode, CSizes};
+use super::c::CCode;
 use super::{write_atomic, ExportError};
 use crate::compile::output_units::si_symbol;
 use crate::compile::{System, Unit};
@@ -47,9 +50,20 @@ pub enum CsSolver {
     EulerImplicit,
 }
 
+/// The version of the Functional Mock-up Interface.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FmiVersion {
+    /// FMI 2.0 (for importers that read only 2.0, such as 20-sim).
+    V2,
+    /// FMI 3.0 (the default).
+    V3,
+}
+
 /// Options of [`export_fmu`].
 #[derive(Clone, Debug)]
 pub struct FmuOptions {
+    /// FMI 3.0 (default) or 2.0.
+    pub fmi: FmiVersion,
     /// Model exchange, co-simulation or both.
     pub kind: Kind,
     /// Default internal step of co-simulation (s); the importer can change it through the
@@ -68,6 +82,7 @@ pub struct FmuOptions {
 impl Default for FmuOptions {
     fn default() -> Self {
         FmuOptions {
+            fmi: FmiVersion::V3,
             kind: Kind::Both,
             step: 1e-4,
             solver: CsSolver::Rk4,
@@ -77,7 +92,6 @@ impl Default for FmuOptions {
         }
     }
 }
-
 /// Text with the five XML special characters escaped (and control characters, which XML
 /// 1.0 cannot carry, as spaces).
 pub fn xml_escape(s: &str) -> String {
@@ -107,15 +121,16 @@ fn fnv(bytes: &[u8], seed: u64) -> u64 {
 }
 
 /// One scalar variable of the description.
-struct Var2 {
-    name: String,
-    description: String,
-    causality: &'static str,
-    variability: &'static str,
-    initial: Option<&'static str>,
-    start: Option<f64>,
-    unit: Option<String>,
-    derivative: Option<usize>,
+pub(super) struct VarDesc {
+    pub name: String,
+    pub description: String,
+    pub causality: &'static str,
+    pub variability: &'static str,
+    pub initial: Option<&'static str>,
+    pub start: Option<f64>,
+    pub unit: Option<String>,
+    /// The 1-based position of the state this is the derivative of.
+    pub derivative: Option<usize>,
 }
 
 fn unit_of_dim(d: Option<Dimension>) -> Option<(String, Dimension)> {
@@ -132,19 +147,143 @@ pub struct FmuFiles {
     pub description: String,
     /// The model's C code.
     pub code: CCode,
-    /// The FMI wrapper `sources/fmi2.c`.
+    /// The FMI wrapper (`sources/fmi3.c` or `sources/fmi2.c`).
     pub wrapper: String,
+    /// The wrapper's file name: `fmi3.c` or `fmi2.c`.
+    pub wrapper_name: String,
+    /// `sources/buildDescription.xml` (FMI 3 only).
+    pub build_description: Option<String>,
 }
 
-/// The model description and sources of an FMI 2.0 FMU.
-pub fn fmu_files(model: &Model, sys: &System, opts: &FmuOptions) -> Result<FmuFiles, ExportError> {
-    let code = super::c::generate(model, sys)?;
+/// The variables and structure common to both FMI versions. Variables are numbered from 0
+/// in the order of `vars` (parameters, `solver.step`, states, derivatives, outputs); a
+/// dependency list names them 1-based (the FMI 2 index, and the FMI 3 value reference).
+pub(super) struct Layout {
+    pub vars: Vec<VarDesc>,
+    pub units: Vec<(String, Dimension)>,
+    /// (output column k, its variable) — a variable of a state for an output that is it.
+    pub out_index: Vec<(usize, usize)>,
+    pub state_base: usize,
+    pub der_base: usize,
+    /// (output variable, its state dependencies), by variable.
+    pub outs: Vec<(usize, Vec<usize>)>,
+    /// (derivative variable, its state dependencies).
+    pub ders: Vec<(usize, Vec<usize>)>,
+    /// The state dependencies of each switching function.
+    pub roots: Vec<Vec<usize>>,
+    /// Initial unknowns (variables).
+    pub init: Vec<usize>,
+    /// The nominal magnitude of each state.
+    pub nominals: Vec<f64>,
+}
+
+impl Layout {
+    /// State dependencies as the 1-based numbers of their variables, space-separated.
+    pub fn dep_text(&self, d: &[usize]) -> String {
+        d.iter()
+            .map(|j| (self.state_base + j + 1).to_string())
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+
+    /// Per variable: its kind (0 given parameter, 1 derived parameter, 2 internal step,
+    /// 3 state, 4 derivative, 5 output) and its index among those.
+    pub fn kinds(&self, np: usize, n: usize) -> (Vec<usize>, Vec<usize>) {
+        let nvars = self.vars.len();
+        let mut kind = vec![0usize; nvars];
+        let mut index = vec![0usize; nvars];
+        for i in 0..np {
+            kind[i] = usize::from(self.vars[i].causality == "calculatedParameter");
+            index[i] = i;
+        }
+        kind[np] = 2;
+        for i in 0..n {
+            kind[self.state_base + i] = 3;
+            index[self.state_base + i] = i;
+            kind[self.der_base + i] = 4;
+            index[self.der_base + i] = i;
+        }
+        for &(k, idx) in &self.out_index {
+            if kind[idx] != 3 {
+                kind[idx] = 5;
+                index[idx] = k;
+            }
+        }
+        (kind, index)
+    }
+
+    /// `<UnitDefinitions>` (the same in FMI 2 and 3), empty without units.
+    pub fn units_xml(&self) -> String {
+        let mut x = String::new();
+        if self.units.is_empty() {
+            return x;
+        }
+        x.push_str("  <UnitDefinitions>\n");
+        for (s, d) in &self.units {
+            let mut base = String::new();
+            for (k, name) in ["m", "kg", "s", "A", "K", "mol", "cd"].iter().enumerate() {
+                if d.exps[k] != 0 {
+                    let _ = write!(base, " {name}=\"{}\"", d.exps[k]);
+                }
+            }
+            let _ = writeln!(
+                x,
+                "    <Unit name=\"{}\"><BaseUnit{base}/></Unit>",
+                xml_escape(s)
+            );
+        }
+        x.push_str("  </UnitDefinitions>\n");
+        x
+    }
+}
+
+/// `<DefaultExperiment>` from the model's `[simulation]`.
+pub(super) fn default_experiment(model: &Model) -> String {
+    let sim = &model.sim;
+    format!(
+        "  <DefaultExperiment startTime=\"{:?}\" stopTime=\"{:?}\" tolerance=\"{:?}\" stepSize=\"{:?}\"/>\n",
+        sim.t_start, sim.t_end, sim.rtol, sim.dt_out
+    )
+}
+
+/// A GUID-like token from the hash of `src`.
+pub(super) fn guid_of(src: &str) -> String {
+    let (h1, h2) = (fnv(src.as_bytes(), 0), fnv(src.as_bytes(), 0x5bd1e995));
+    format!(
+        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+        h1 >> 32,
+        (h1 >> 16) & 0xffff,
+        h1 & 0xffff,
+        h2 >> 48,
+        h2 & 0xffff_ffff_ffff
+    )
+}
+
+/// Per-state nominal magnitudes as a C initializer.
+pub(super) fn nominals_c(nominals: &[f64]) -> String {
+    if nominals.is_empty() {
+        "1.0".to_string()
+    } else {
+        nominals
+            .iter()
+            .map(|&v| super::emit::lit(v))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// A C initializer of integers.
+pub(super) fn ints_c(v: &[usize]) -> String {
+    v.iter()
+        .map(|a| a.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+pub(super) fn layout(model: &Model, sys: &System, opts: &FmuOptions, code: &CCode) -> Layout {
     let v = sys.export_view();
-    let z = code.sizes;
-    let pf = code.prefix.clone();
-    let np = z.params;
-    let n = z.states;
-    let mut vars: Vec<Var2> = Vec::new();
+    let n = code.sizes.states;
+    let mut vars: Vec<VarDesc> = Vec::new();
     let mut units: Vec<(String, Dimension)> = Vec::new();
     let mut add_unit = |u: Option<(String, Dimension)>| -> Option<String> {
         let (s, d) = u?;
@@ -155,7 +294,7 @@ pub fn fmu_files(model: &Model, sys: &System, opts: &FmuOptions) -> Result<FmuFi
     };
     for (i, p) in model.params.iter().enumerate() {
         let derived = v.derived.get(i).is_some_and(|d| d.is_some());
-        vars.push(Var2 {
+        vars.push(VarDesc {
             name: p.name.clone(),
             description: p.description.clone(),
             causality: if derived {
@@ -170,9 +309,8 @@ pub fn fmu_files(model: &Model, sys: &System, opts: &FmuOptions) -> Result<FmuFi
             derivative: None,
         });
     }
-    let cs = opts.kind != Kind::ModelExchange;
-    // value reference of the internal step (always present: the wrapper is the same)
-    vars.push(Var2 {
+    // the internal step (always present: the wrapper is the same)
+    vars.push(VarDesc {
         name: "solver.step".into(),
         description: "internal fixed step of co-simulation".into(),
         causality: "parameter",
@@ -197,7 +335,7 @@ pub fn fmu_files(model: &Model, sys: &System, opts: &FmuOptions) -> Result<FmuFi
         .collect();
     for (i, s) in v.state_names.iter().enumerate() {
         let output = out_is_state.contains(&Some(i));
-        vars.push(Var2 {
+        vars.push(VarDesc {
             name: s.clone(),
             description: "state".into(),
             causality: if output { "output" } else { "local" },
@@ -210,7 +348,7 @@ pub fn fmu_files(model: &Model, sys: &System, opts: &FmuOptions) -> Result<FmuFi
     }
     let der_base = vars.len();
     for (i, s) in v.state_names.iter().enumerate() {
-        vars.push(Var2 {
+        vars.push(VarDesc {
             name: format!("der({s})"),
             description: format!("time derivative of {s}"),
             causality: "local",
@@ -221,8 +359,7 @@ pub fn fmu_files(model: &Model, sys: &System, opts: &FmuOptions) -> Result<FmuFi
             derivative: Some(state_base + i + 1),
         });
     }
-    let out_base = vars.len();
-    let mut out_index = Vec::new(); // (output k, model-variable index 0-based)
+    let mut out_index = Vec::new();
     let mut taken: std::collections::HashSet<String> =
         vars.iter().map(|x| x.name.clone()).collect();
     for (k, name) in v.output_names.iter().enumerate() {
@@ -239,7 +376,7 @@ pub fn fmu_files(model: &Model, sys: &System, opts: &FmuOptions) -> Result<FmuFi
             _ => None,
         };
         out_index.push((k, vars.len()));
-        vars.push(Var2 {
+        vars.push(VarDesc {
             name: nm,
             description: format!("output {name}"),
             causality: "output",
@@ -250,11 +387,10 @@ pub fn fmu_files(model: &Model, sys: &System, opts: &FmuOptions) -> Result<FmuFi
             derivative: None,
         });
     }
-    let _ = out_base;
     units.sort_by(|a, b| a.0.cmp(&b.0));
 
     // dependencies on states
-    let mut pool = v.pool.clone();
+    let pool = v.pool;
     let loop_cols: Vec<usize> = {
         let mut c = Vec::new();
         for &r in v.loop_residuals {
@@ -264,7 +400,7 @@ pub fn fmu_files(model: &Model, sys: &System, opts: &FmuOptions) -> Result<FmuFi
         c.dedup();
         c
     };
-    let deps_of = |pool: &mut crate::expr::Pool, e| -> Vec<usize> {
+    let deps_of = |e| -> Vec<usize> {
         let vs = pool.vars_of(&[e]);
         let mut d: Vec<usize> = vs
             .iter()
@@ -280,146 +416,25 @@ pub fn fmu_files(model: &Model, sys: &System, opts: &FmuOptions) -> Result<FmuFi
         d.dedup();
         d
     };
-    let dep_text = |d: &[usize]| -> String {
-        d.iter()
-            .map(|j| (state_base + j + 1).to_string())
-            .collect::<Vec<_>>()
-            .join(" ")
-    };
-
-    let mut x = String::new();
-    let guid_src = format!("{}|{}|{}", code.header, code.source, opts.step);
-    let (h1, h2) = (
-        fnv(guid_src.as_bytes(), 0),
-        fnv(guid_src.as_bytes(), 0x5bd1e995),
-    );
-    let guid = format!(
-        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
-        h1 >> 32,
-        (h1 >> 16) & 0xffff,
-        h1 & 0xffff,
-        h2 >> 48,
-        h2 & 0xffff_ffff_ffff
-    );
-    let _ = writeln!(x, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
-    let _ = writeln!(
-        x,
-        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{}\" guid=\"{guid}\" description=\"{}\" generationTool=\"powerbond {}\" variableNamingConvention=\"flat\" numberOfEventIndicators=\"{}\">",
-        xml_escape(&model.name),
-        xml_escape(&model.description),
-        env!("CARGO_PKG_VERSION"),
-        z.roots
-    );
-    if opts.kind != Kind::CoSimulation {
-        let _ = writeln!(
-            x,
-            "  <ModelExchange modelIdentifier=\"{pf}\" canNotUseMemoryManagementFunctions=\"true\"/>"
-        );
-    }
-    if cs {
-        let _ = writeln!(
-            x,
-            "  <CoSimulation modelIdentifier=\"{pf}\" canHandleVariableCommunicationStepSize=\"true\" canNotUseMemoryManagementFunctions=\"true\"/>"
-        );
-    }
-    if !units.is_empty() {
-        x.push_str("  <UnitDefinitions>\n");
-        for (s, d) in &units {
-            let mut base = String::new();
-            for (k, name) in ["m", "kg", "s", "A", "K", "mol", "cd"].iter().enumerate() {
-                if d.exps[k] != 0 {
-                    let _ = write!(base, " {name}=\"{}\"", d.exps[k]);
-                }
-            }
-            let _ = writeln!(
-                x,
-                "    <Unit name=\"{}\"><BaseUnit{base}/></Unit>",
-                xml_escape(s)
-            );
-        }
-        x.push_str("  </UnitDefinitions>\n");
-    }
-    let sim = &model.sim;
-    let _ = writeln!(
-        x,
-        "  <DefaultExperiment startTime=\"{:?}\" stopTime=\"{:?}\" tolerance=\"{:?}\" stepSize=\"{:?}\"/>",
-        sim.t_start, sim.t_end, sim.rtol, sim.dt_out
-    );
-    x.push_str("  <ModelVariables>\n");
-    for (k, var) in vars.iter().enumerate() {
-        let _ = write!(
-            x,
-            "    <!-- {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{k}\"",
-            k + 1,
-            xml_escape(&var.name)
-        );
-        if !var.description.is_empty() {
-            let _ = write!(x, " description=\"{}\"", xml_escape(&var.description));
-        }
-        let _ = write!(
-            x,
-            " causality=\"{}\" variability=\"{}\"",
-            var.causality, var.variability
-        );
-        if let Some(i) = var.initial {
-            let _ = write!(x, " initial=\"{i}\"");
-        }
-        x.push_str(">\n      <Real");
-        if let Some(u) = &var.unit {
-            let _ = write!(x, " unit=\"{}\"", xml_escape(u));
-        }
-        if let Some(s) = var.start {
-            let _ = write!(x, " start=\"{s:?}\"");
-        }
-        if let Some(d) = var.derivative {
-            let _ = write!(x, " derivative=\"{d}\"");
-        }
-        x.push_str("/>\n    </ScalarVariable>\n");
-    }
-    x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
     let mut outs: Vec<(usize, Vec<usize>)> = Vec::new();
     for &(k, idx) in &out_index {
-        let d = deps_of(&mut pool, v.outputs[k]);
+        let d = deps_of(v.outputs[k]);
         if !outs.iter().any(|(i, _)| *i == idx) {
             outs.push((idx, d));
         }
     }
     outs.sort_by_key(|o| o.0);
+    let roots: Vec<Vec<usize>> = v.roots.iter().map(|&e| deps_of(e)).collect();
     let mut ders: Vec<(usize, Vec<usize>)> = Vec::new();
     for i in 0..n {
-        let d: Vec<usize> = v
+        let mut d: Vec<usize> = v
             .jac_pattern
             .iter()
             .filter(|&&(r, _)| r == i)
             .map(|&(_, c)| c)
             .collect();
-        let mut d = d;
         d.sort_unstable();
         ders.push((der_base + i, d));
-    }
-    if !outs.is_empty() {
-        x.push_str("    <Outputs>\n");
-        for (idx, d) in &outs {
-            let _ = writeln!(
-                x,
-                "      <Unknown index=\"{}\" dependencies=\"{}\"/>",
-                idx + 1,
-                dep_text(d)
-            );
-        }
-        x.push_str("    </Outputs>\n");
-    }
-    if n > 0 {
-        x.push_str("    <Derivatives>\n");
-        for (idx, d) in &ders {
-            let _ = writeln!(
-                x,
-                "      <Unknown index=\"{}\" dependencies=\"{}\"/>",
-                idx + 1,
-                dep_text(d)
-            );
-        }
-        x.push_str("    </Derivatives>\n");
     }
     // Initial unknowns: outputs, calculated parameters, states and derivatives (they
     // depend on the parameters; no dependency list means all of them).
@@ -431,24 +446,36 @@ pub fn fmu_files(model: &Model, sys: &System, opts: &FmuOptions) -> Result<FmuFi
     }
     init.sort_unstable();
     init.dedup();
-    if !init.is_empty() {
-        x.push_str("    <InitialUnknowns>\n");
-        for k in init {
-            let _ = writeln!(x, "      <Unknown index=\"{}\"/>", k + 1);
-        }
-        x.push_str("    </InitialUnknowns>\n");
+    Layout {
+        vars,
+        units,
+        out_index,
+        state_base,
+        der_base,
+        outs,
+        ders,
+        roots,
+        init,
+        nominals: sys.nominals(),
     }
-    x.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
-    let _ = np;
-    let nominals = sys.nominals();
-    let wrapper = wrapper_text(
-        &pf, &guid, &z, v.derived, &out_index, state_base, der_base, &nominals, opts,
-    );
-    Ok(FmuFiles {
-        description: x,
-        code,
-        wrapper,
+}
+
+/// The model description and sources of an FMU of the version `opts.fmi`.
+pub fn fmu_files(model: &Model, sys: &System, opts: &FmuOptions) -> Result<FmuFiles, ExportError> {
+    let code = super::c::generate(model, sys)?;
+    let lay = layout(model, sys, opts, &code);
+    Ok(match opts.fmi {
+        FmiVersion::V2 => super::fmu2::files(model, code, &lay, opts),
+        FmiVersion::V3 => super::fmu3::files(model, code, &lay, opts),
     })
+}
+
+/// The fixed-step stepper of the C code used by co-simulation.
+pub(super) fn stepper(opts: &FmuOptions) -> &'static str {
+    match opts.solver {
+        CsSolver::Rk4 => "step_rk4",
+        CsSolver::EulerImplicit => "step_euler_implicit",
+    }
 }
 
 /// Write an FMU to `out` (a temporary file beside it, renamed at the end: a failure leaves
@@ -470,7 +497,7 @@ pub fn export_fmu(
     };
     w(&format!("{pf}.h"), &files.code.header)?;
     let src = w(&format!("{pf}.c"), &files.code.source)?;
-    let wrap = w("fmi2.c", &files.wrapper)?;
+    let wrap = w(&files.wrapper_name, &files.wrapper)?;
     let mut entries: Vec<(String, Vec<u8>)> = vec![
         (
             "modelDescription.xml".into(),
@@ -484,8 +511,17 @@ pub fn export_fmu(
             format!("sources/{pf}.c"),
             files.code.source.clone().into_bytes(),
         ),
-        ("sources/fmi2.c".into(), files.wrapper.clone().into_bytes()),
+        (
+            format!("sources/{}", files.wrapper_name),
+            files.wrapper.clone().into_bytes(),
+        ),
     ];
+    if let Some(bd) = &files.build_description {
+        entries.push((
+            "sources/buildDescription.xml".into(),
+            bd.clone().into_bytes(),
+        ));
+    }
     if let Some(f) = &opts.model_file {
         let bytes = std::fs::read(f).map_err(|e| ExportError::io(f, e))?;
         let name = f
@@ -524,7 +560,11 @@ pub fn export_fmu(
             });
         }
         let bytes = std::fs::read(&so).map_err(|e| ExportError::io(&so, e))?;
-        entries.push((format!("binaries/linux64/{pf}.so"), bytes));
+        let platform = match opts.fmi {
+            FmiVersion::V2 => "linux64".to_string(),
+            FmiVersion::V3 => format!("{}-linux", std::env::consts::ARCH),
+        };
+        entries.push((format!("binaries/{platform}/{pf}.so"), bytes));
     }
     // the archive
     let mut buf = std::io::Cursor::new(Vec::new());
@@ -544,81 +584,3 @@ pub fn export_fmu(
     }
     write_atomic(out, buf.get_ref())
 }
-
-#[allow(clippy::too_many_arguments)]
-fn wrapper_text(
-    pf: &str,
-    guid: &str,
-    z: &CSizes,
-    derived: &[Option<crate::expr::E>],
-    out_index: &[(usize, usize)],
-    state_base: usize,
-    der_base: usize,
-    nominals: &[f64],
-    opts: &FmuOptions,
-) -> String {
-    let np = z.params;
-    let n = z.states;
-    let nvars = out_index
-        .iter()
-        .map(|o| o.1 + 1)
-        .max()
-        .unwrap_or(0)
-        .max(der_base + n);
-    // kind of each value reference: 0 given parameter, 1 derived parameter, 2 step,
-    // 3 state, 4 derivative, 5 output; and its index
-    let mut kind = vec![0usize; nvars];
-    let mut index = vec![0usize; nvars];
-    for i in 0..np {
-        kind[i] = if derived.get(i).is_some_and(|d| d.is_some()) {
-            1
-        } else {
-            0
-        };
-        index[i] = i;
-    }
-    kind[np] = 2;
-    for i in 0..n {
-        kind[state_base + i] = 3;
-        index[state_base + i] = i;
-        kind[der_base + i] = 4;
-        index[der_base + i] = i;
-    }
-    for &(k, idx) in out_index {
-        if kind[idx] != 3 {
-            kind[idx] = 5;
-            index[idx] = k;
-        }
-    }
-    let ints = |v: &[usize]| {
-        v.iter()
-            .map(|a| a.to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let noms = if nominals.is_empty() {
-        "1.0".to_string()
-    } else {
-        nominals
-            .iter()
-            .map(|&v| super::emit::lit(v))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let stepper = match opts.solver {
-        CsSolver::Rk4 => "step_rk4",
-        CsSolver::EulerImplicit => "step_euler_implicit",
-    };
-    FMI2_TEMPLATE
-        .replace("@PF@", pf)
-        .replace("@GUID@", guid)
-        .replace("@NVARS@", &nvars.to_string())
-        .replace("@KIND@", &ints(&kind))
-        .replace("@INDEX@", &ints(&index))
-        .replace("@NOMINALS@", &noms)
-        .replace("@STEP_VR@", &np.to_string())
-        .replace("@STEP@", &super::emit::lit(opts.step))
-        .replace("@STEPPER@", stepper)
-}
-
-const FMI2_TEMPLATE: &str = include_str!("fmi2.c.in");

@@ -8,6 +8,8 @@ pub mod c;
 mod c_text;
 mod emit;
 pub mod fmu;
+mod fmu2;
+mod fmu3;
 
 use std::path::{Path, PathBuf};
 
