@@ -40,14 +40,19 @@ pub(super) fn files(model: &Model, code: CCode, lay: &Layout, opts: &FmuOptions)
         xml_escape(&model.description),
         env!("CARGO_PKG_VERSION"),
     );
-    let common = "canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" providesDirectionalDerivatives=\"true\"";
+    // (directional derivatives by the states are a model-exchange matter: co-simulation
+    // would take them by inputs, and powerbond models have none)
+    let state = "canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\"";
     if opts.kind != Kind::CoSimulation {
-        let _ = writeln!(x, "  <ModelExchange modelIdentifier=\"{pf}\" {common}/>");
+        let _ = writeln!(
+            x,
+            "  <ModelExchange modelIdentifier=\"{pf}\" {state} providesDirectionalDerivatives=\"true\"/>"
+        );
     }
     if opts.kind != Kind::ModelExchange {
         let _ = writeln!(
             x,
-            "  <CoSimulation modelIdentifier=\"{pf}\" {common} canHandleVariableCommunicationStepSize=\"true\"/>"
+            "  <CoSimulation modelIdentifier=\"{pf}\" {state} canHandleVariableCommunicationStepSize=\"true\"/>"
         );
     }
     x.push_str(&lay.units_xml());
