@@ -114,7 +114,7 @@ const SCRIPT: &str = r#"
 import sys, os, csv, zipfile, numpy as np
 import fmpy
 from lxml import etree
-from fmpy import simulate_fmu
+from fmpy import simulate_fmu, read_model_description
 from fmpy.validation import validate_fmu
 
 def read_ref(path):
@@ -141,6 +141,16 @@ for line in open(sys.argv[1]):
                 doc = etree.fromstring(zf.read('sources/buildDescription.xml'))
                 if not schema.validate(doc):
                     problems.append('buildDescription.xml: ' + str(schema.error_log))
+                # ... and names the sources that are there, as FMPy reads it
+                md = read_model_description(fmu)
+                names = set(zf.namelist())
+                for b in md.buildConfigurations:
+                    for fs in b.sourceFileSets:
+                        for src in fs.sourceFiles:
+                            if 'sources/' + src not in names:
+                                problems.append('buildDescription.xml: missing source ' + src)
+                if not md.buildConfigurations or md.buildConfigurations[0].modelIdentifier != md.modelExchange.modelIdentifier:
+                    problems.append('buildDescription.xml: no build configuration of the model')
         print('VALIDATE|%s|%d|%s' % (name, len(problems), ' / '.join(problems).replace('\n', ' ')))
         continue
     names, data = read_ref(ref)

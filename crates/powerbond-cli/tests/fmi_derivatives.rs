@@ -6,6 +6,7 @@
 //!   (entries scaled by the states' nominals); a column whose difference step crosses a
 //!   switching function (a kink) is skipped and counted;
 //! - the derivatives of the derivatives are checked on the FMI 2.0 FMU as well;
+//! - the default of `export fmu` is FMI 3.0;
 //! - FMU state: after `fmi3GetFMUState` at t1, steps to t2, `fmi3SetFMUState` back to t1
 //!   and the same steps again give bit-identical outputs, and so does a state serialized to
 //!   bytes and read back; the rewound FMU reports t1 and the outputs of t1.
@@ -51,6 +52,7 @@ def reach(fmu, md, t1):
 
 def check(name, fmu, fmu2, t1):
     md = read_model_description(fmu)
+    assert md.fmiVersion == '3.0', md.fmiVersion
     x1 = reach(fmu, md, t1)
     nx = len(x1)
     unz = extract(fmu)
@@ -180,17 +182,15 @@ fn fmi3_directional_derivatives_match_finite_differences_and_states_rewind() {
         let stem = Path::new(m).file_stem().unwrap().to_string_lossy();
         let model = root().join(m);
         let mut fmus = Vec::new();
+        // (FMI 3 is the default: no --fmi for it)
         for ver in ["3", "2"] {
             let fmu = d.join(format!("{stem}-{ver}.fmu"));
-            let o = common::run(&[
-                "export",
-                "fmu",
-                model.to_str().unwrap(),
-                "--fmi",
-                ver,
-                "--out",
-                fmu.to_str().unwrap(),
-            ]);
+            let mut args = vec!["export", "fmu", model.to_str().unwrap()];
+            if ver == "2" {
+                args.extend(["--fmi", "2"]);
+            }
+            args.extend(["--out", fmu.to_str().unwrap()]);
+            let o = common::run(&args);
             common::assert_code(&o, 0, "export fmu");
             fmus.push(fmu);
         }
