@@ -1,14 +1,16 @@
 //! The standing validation suite (docs/validation.md): record and replay.
 //!
 //! Every folder of `tests/validation/` is one case: `model.toml` (the model),
-//! `reference.csv` (a reference trajectory from an independent source: a closed form, or
-//! an ODE derived by hand and solved by scipy at rtol 1e-12, computed by the folder's
-//! `gen.py`; the test only reads the CSV), `case.toml` (where the reference comes from,
+//! `reference.csv` (a reference trajectory from an independent source: a closed form, an
+//! ODE derived by hand and solved by scipy at rtol 1e-12, or another tool's published
+//! results (the `hopsan_*` cases: Hopsan's recorded validation data), written by the
+//! folder's `gen.py`; the test only reads the CSV), `case.toml` (where the reference comes from,
 //! the solver(s) and tolerances, and one tolerance per signal with the reason for it) and
 //! a README line. The test simulates each case with each of its solvers and compares
 //! every listed signal at every reference instant: the error is
 //! `max_t |sim - ref| / scale` with `scale` the largest `|ref|` of the signal (or the
-//! case's own `scale`). It prints every measured error (`cargo test --release -p
+//! case's own `scale`), optionally only over a window `from <= t <= to` of the signal
+//! (the same output may be listed again with another window and tolerance). It prints every measured error (`cargo test --release -p
 //! powerbond --test validation -- --nocapture`) and fails when one exceeds its tolerance.
 
 use powerbond::compile::{compile, CompileOptions};
@@ -24,6 +26,10 @@ struct Signal {
     name: String,
     tol: f64,
     scale: Option<f64>,
+    /// Compare only at the instants `from <= t <= to` (s); the whole run by default.
+    /// The scale is still the whole run's largest `|ref|`.
+    from: f64,
+    to: f64,
 }
 
 struct Case {
@@ -124,6 +130,8 @@ fn read_case(dir: &Path) -> Case {
                 name: t.get("name").and_then(V::str).unwrap().to_string(),
                 tol: t.get("tol").and_then(V::num).unwrap(),
                 scale: t.get("scale").and_then(V::num),
+                from: t.get("from").and_then(V::num).unwrap_or(f64::NEG_INFINITY),
+                to: t.get("to").and_then(V::num).unwrap_or(f64::INFINITY),
             }
         })
         .collect();
@@ -217,12 +225,24 @@ fn run_case(dir: &Path, case: &Case, solver: &str) -> Vec<(String, f64, f64)> {
         let err = sim
             .iter()
             .zip(&rows)
-            .map(|(v, row)| (v - row[j]).abs() / scale)
+            .zip(&t_ref)
+            .filter(|(_, &t)| t >= s.from && t <= s.to)
+            .map(|((v, row), _)| (v - row[j]).abs() / scale)
             .fold(
                 0.0,
                 |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) },
             );
-        out.push((s.name.clone(), err, s.tol));
+        let label = if s.from.is_finite() || s.to.is_finite() {
+            let to = if s.to.is_finite() {
+                format!("{}", s.to)
+            } else {
+                "end".to_string()
+            };
+            format!("{}[{}..{to}]", s.name, s.from.max(model.sim.t_start))
+        } else {
+            s.name.clone()
+        };
+        out.push((label, err, s.tol));
     }
     out
 }
@@ -257,7 +277,7 @@ fn every_validation_case_matches_its_reference() {
                         .cloned()
                         .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
                         .unwrap_or_default();
-                    println!("validation {:<28} {solver:<10} FAILED: {msg}", case.name);
+                    println!("validation {:<32} {solver:<10} FAILED: {msg}", case.name);
                     failures.push(format!("{} ({solver}): {msg}", case.name));
                     continue;
                 }
@@ -265,7 +285,7 @@ fn every_validation_case_matches_its_reference() {
             for (sig, err, tol) in measured {
                 let verdict = if err <= tol { "ok" } else { "FAIL" };
                 println!(
-                    "validation {:<28} {:<10} {:<6} error {:.2e} (tolerance {:.0e}) {verdict}",
+                    "validation {:<32} {:<10} {:<6} error {:.2e} (tolerance {:.0e}) {verdict}",
                     case.name, solver, sig, err, tol
                 );
                 if err > tol {

@@ -6,9 +6,11 @@ mod cylinder;
 mod fluid;
 mod hose;
 mod laminar;
+mod laminar_variable;
 mod machines;
 mod orifice;
 mod relief_valve;
+mod relief_valve_lag;
 mod sensors;
 mod servovalve;
 mod sources;
@@ -26,8 +28,10 @@ pub static ALL: &[&ComponentDef] = &[
     &sources::FLOW_SOURCE,
     &orifice::ORIFICE,
     &laminar::LAMINAR,
+    &laminar_variable::VARIABLE_LAMINAR,
     &servovalve::SERVOVALVE,
     &relief_valve::RELIEF_VALVE,
+    &relief_valve_lag::RELIEF_VALVE_LAG,
     &cylinder::CYLINDER,
     &accumulator::ACCUMULATOR,
     &hose::HOSE,
