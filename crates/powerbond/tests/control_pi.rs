@@ -4,10 +4,15 @@
 //! square-root law written out here, the pressure filter's corner against the spool's
 //! natural frequency, and the closed loop at 20 and 30 Hz against the ideal inverse
 //! (gain 1, phase 0) with the measured-pressure controller of simplified_ff.toml as
-//! contrast.
+//! contrast; and the load-pressure feedback of models/full_circuit_ff.toml against its
+//! derivation (the damping ratio of the hoses' mode in the linearised full circuit).
 
+use powerbond::analysis::{
+    find_operating_point, linearize, poles, OperatingPoint, OperatingPointRequest,
+};
 use powerbond::compile::{compile, CompileOptions};
 use powerbond::experiment::{read_experiment_str, run, FileSource};
+use powerbond::solve::SolverOptions;
 use std::path::PathBuf;
 
 fn control_dir() -> PathBuf {
@@ -100,4 +105,46 @@ fn filtered_pressures_keep_the_inverse_up_to_30_hz() {
     }
     let gf = ff.tables[0].column("gain_db").unwrap();
     assert!(gf[1] > 2.5, "{gf:?}");
+}
+
+/// The damping ratio and frequency (Hz) of the oscillatory pole pair of the full circuit
+/// between 3 and 15 Hz (the hoses' hydraulic mode), linearised at a steady state with the feedback
+/// loop open (`K_fb = 0`, `K_i = 0`) and the load-pressure feedback at `zeta_d`.
+fn hose_mode(zeta_d: &str) -> (f64, f64) {
+    let path = control_dir().join("models/full_circuit_ff.toml");
+    let mut spec = powerbond::model::read_model_file(&path).unwrap();
+    spec.set("zeta_d", zeta_d)
+        .set("K_fb", "0 1/m")
+        .set("ctl.K_i", "0 1/(m*s)");
+    let model = powerbond::model::build(&spec).unwrap();
+    let sys = compile(&model, &CompileOptions::default()).unwrap();
+    // at a steady state (the valve's lands are one-sided at y = 0 exactly, where the
+    // initial state has no flow gain)
+    let req = OperatingPointRequest {
+        at: OperatingPoint::Steady,
+        hold: vec!["ctl.integral.x".into()],
+        settle: None,
+    };
+    let op = find_operating_point(&sys, &req, &SolverOptions::default()).unwrap();
+    let lm = linearize(&sys, op.t, &op.x, &[]).unwrap();
+    let p = poles(&lm).unwrap();
+    let modes: Vec<(f64, f64)> = p
+        .iter()
+        .filter(|z| z.im > 0.0)
+        .map(|z| (-z.re / z.norm(), z.norm() / (2.0 * std::f64::consts::PI)))
+        .filter(|&(_, f)| (3.0..15.0).contains(&f))
+        .collect();
+    assert_eq!(modes.len(), 1, "{modes:?}");
+    modes[0]
+}
+
+/// `u_pf = -2 zeta_d (F - F_ref) / (sqrt(k_h M) K_x)` is derived to give the mass on the
+/// oil spring (with the hoses) the damping ratio `zeta_d`: the linearised full circuit's
+/// mode has it (within 0.03), where without the term it is below 0.1.
+#[test]
+fn load_pressure_feedback_gives_the_hose_mode_the_derived_damping() {
+    let (z0, f0) = hose_mode("0");
+    assert!(z0 < 0.1 && (5.5..7.5).contains(&f0), "{z0} {f0}");
+    let (z, f) = hose_mode("0.5");
+    assert!((z - 0.5).abs() < 0.03, "damping ratio {z} at {f} Hz");
 }
