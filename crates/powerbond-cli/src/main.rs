@@ -641,7 +641,23 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         None => None,
     };
     let model = load_with(&a.file, &a.set)?;
-    let sys = compile_model(&model, a.energy)?;
+    // the wall-clock limit counts compiling too: a deadline inside the compilation
+    let deadline = a
+        .wall_clock_limit
+        .and_then(|w| powerbond::experiment::wall_clock_limit(w).ok())
+        .map(|limit| powerbond::compile::Deadline {
+            start: started,
+            limit,
+        });
+    let sys = powerbond::error::compile_placed(
+        &model,
+        &CompileOptions {
+            energy: a.energy,
+            deadline,
+            ..Default::default()
+        },
+    )
+    .map_err(failure)?;
     let method = match &a.solver {
         Some(s) => Some(
             s.parse::<Method>()

@@ -126,6 +126,7 @@ impl Error {
             Error::Model(e) => model_class(e),
             Error::Compile { error, .. } => match **error {
                 CompileError::Internal(_) => Class::Io,
+                CompileError::WallClockLimit { .. } => Class::Failed,
                 _ => Class::BadInput,
             },
             Error::Options(_) => Class::BadInput,

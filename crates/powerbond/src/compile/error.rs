@@ -108,6 +108,36 @@ pub enum CompileError {
         /// has no file).
         loc: Loc,
     },
+    /// A capacitance, inertia or TF/GY ratio that is zero (or subnormal, or `-0`) at the
+    /// parameter values where the element's law, in the causality the graph gives it,
+    /// divides by it (C: e = q / C; I: f = p / I; TF: e2 = e1 / n; GY: f = e / r), so
+    /// the first evaluation would be infinite or NaN.
+    #[error("element '{element}' has {quantity} = {value:e}, but in its causality its law divides by it ({law}); give it a non-zero {quantity}")]
+    ZeroParameter {
+        /// Element name.
+        element: String,
+        /// The parameter's role: `C`, `I`, `the ratio`.
+        quantity: &'static str,
+        /// Its value at the parameter values.
+        value: f64,
+        /// The law that divides by it, e.g. `e = q / C`.
+        law: &'static str,
+        /// Where it is declared in the model file (file:line:col; line 0 when the model
+        /// has no file).
+        loc: Loc,
+    },
+    /// The wall-clock limit ([`super::CompileOptions::deadline`]) was used up while the
+    /// model was being read and compiled; exit code 3 in the CLI, as the limit during a
+    /// run.
+    #[error("the wall-clock limit of {} s was used up before the simulation started: reading and compiling the model took {} s (stopped while {stage})", crate::solve::fmt_time(*limit), crate::solve::fmt_time(*spent))]
+    WallClockLimit {
+        /// The limit (s).
+        limit: f64,
+        /// The time spent when compilation stopped (s).
+        spent: f64,
+        /// What compilation was doing.
+        stage: String,
+    },
     /// An internal inconsistency (a bug): please report it.
     #[error("internal error: {0}")]
     Internal(String),
@@ -126,8 +156,11 @@ impl CompileError {
             | CompileError::SingularLoopAt { loc, .. }
             | CompileError::SignalLoop { loc, .. }
             | CompileError::NonFiniteInitial { loc, .. }
-            | CompileError::ZeroResistance { loc, .. } => Some(loc),
-            CompileError::UnknownInput { .. } | CompileError::Internal(_) => None,
+            | CompileError::ZeroResistance { loc, .. }
+            | CompileError::ZeroParameter { loc, .. } => Some(loc),
+            CompileError::UnknownInput { .. }
+            | CompileError::WallClockLimit { .. }
+            | CompileError::Internal(_) => None,
         }
     }
 
@@ -146,8 +179,11 @@ impl CompileError {
                 let el = state.rsplit_once('.').map_or(state.as_str(), |(e, _)| e);
                 vec![el.to_string(), state.clone()]
             }
-            CompileError::ZeroResistance { element, .. } => vec![element.clone()],
-            CompileError::UnknownInput { .. } | CompileError::Internal(_) => vec![],
+            CompileError::ZeroResistance { element, .. }
+            | CompileError::ZeroParameter { element, .. } => vec![element.clone()],
+            CompileError::UnknownInput { .. }
+            | CompileError::WallClockLimit { .. }
+            | CompileError::Internal(_) => vec![],
         }
     }
 }

@@ -10,6 +10,7 @@
 //! are linear and are eliminated the same way, which leaves one state with the
 //! combined parameter (m1 + m2, J1 + r^2 J2, C1 + C2, L + K^2 C).
 
+mod deadline;
 mod error;
 mod monitor;
 mod newton;
@@ -17,8 +18,10 @@ pub mod output_units;
 mod regular;
 mod resolve;
 mod singular;
+mod sparse;
 mod system;
 
+pub use deadline::Deadline;
 use error::causality_names;
 pub use error::{compile_error_place, model_loc, CompileError};
 pub(crate) use error::{decl_loc, elements_of_symbol};
@@ -46,6 +49,10 @@ pub struct CompileOptions {
     /// faster to evaluate and costs a few milliseconds to generate. Also set by the
     /// environment variable `POWERBOND_INTERPRET=1`.
     pub interpret: bool,
+    /// Stop with [`CompileError::WallClockLimit`] once this wall-clock deadline has
+    /// passed (the CLI's `--wall-clock-limit`, which counts compilation too); checked
+    /// between the stages and inside the long loops. `None`: no limit.
+    pub deadline: Option<Deadline>,
 }
 
 /// Compile a model into a [`System`].
@@ -88,6 +95,8 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
             to: b.to,
         })
         .collect();
+    let deadline = opts.deadline.as_ref();
+    deadline::tick(deadline, 0, 1, "assigning causality")?;
     let caus = causality::assign(&nodes, &bonds).map_err(|error| CompileError::Causality {
         loc: decl_loc(model, &causality_names(&error)),
         error: Box::new(error),
@@ -111,6 +120,8 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
     let mut owner: Vec<Option<usize>> = vec![None; n_sym];
     for (el, e) in model.elements.iter().enumerate() {
         let bl = &bond_lists[el];
+        let du_start = deriv_unknowns.len();
+        deadline::tick(deadline, el, 1024, "writing the element laws")?;
         match &e.kind {
             ElementKind::Se(v) => {
                 let (b, _) = bl[0];
@@ -134,6 +145,43 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                 let f_b = usym(&mut pool, bond.f);
                 let f_local = pool.mul(sign, f_b);
                 let st = usym(&mut pool, stored);
+                let quantity = if is_c { "C" } else { "I" };
+                match law {
+                    StorageLaw::Linear(p) => {
+                        let l = match (is_c, integral) {
+                            (true, true) => "e = q / C",
+                            (false, true) => "f = p / I",
+                            (true, false) => "the eliminated row f / C = de/dt",
+                            (false, false) => "the eliminated row e / I = df/dt",
+                        };
+                        regular::nonzero_divisor(
+                            model,
+                            &pool,
+                            *p,
+                            &param_values,
+                            &e.name,
+                            quantity,
+                            l,
+                        )?;
+                    }
+                    StorageLaw::CoenergyState(cap) if integral => {
+                        let l = if is_c {
+                            "de/dt = f / C"
+                        } else {
+                            "df/dt = e / I"
+                        };
+                        regular::nonzero_divisor(
+                            model,
+                            &pool,
+                            *cap,
+                            &param_values,
+                            &e.name,
+                            quantity,
+                            l,
+                        )?;
+                    }
+                    _ => {}
+                }
                 if integral {
                     let idx = states.len() as u32;
                     let xv = pool.var(Var::State(idx));
@@ -283,6 +331,23 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                 let c2 = pool.c(s2);
                 let f1 = pool.mul(c1, f1b);
                 let f2 = pool.mul(c2, f2b);
+                // the forms that divide by the ratio (TF: e2 = e1 / n; GY: f = e / r)
+                if !sets_effort(b1, el) {
+                    let law = if is_tf {
+                        "e2 = e1 / n, f1 = f2 / n"
+                    } else {
+                        "f2 = e1 / r, f1 = e2 / r"
+                    };
+                    regular::nonzero_divisor(
+                        model,
+                        &pool,
+                        *n,
+                        &param_values,
+                        &e.name,
+                        "the ratio",
+                        law,
+                    )?;
+                }
                 if is_tf {
                     // e1 = n e2, f2 = n f1
                     if sets_effort(b1, el) {
@@ -352,13 +417,20 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                 defs[target as usize] = Some(v);
             }
         }
-        // every symbol defined by this element's law is owned by it (for messages)
-        for (k, d) in defs.iter().enumerate() {
-            if d.is_some() && owner[k].is_none() {
-                owner[k] = Some(el);
+        // every symbol defined by this element's law is owned by it (for messages): an
+        // element's law defines only its bonds' efforts and flows and its stored
+        // quantity, so only those are looked at (a scan of every symbol per element made
+        // this quadratic in the model size)
+        let own = bl
+            .iter()
+            .flat_map(|&(b, _)| [model.bonds[b].e, model.bonds[b].f])
+            .chain(e.stored);
+        for k in own {
+            if defs[k as usize].is_some() && owner[k as usize].is_none() {
+                owner[k as usize] = Some(el);
             }
         }
-        for du in deriv_unknowns.iter().filter(|d| d.element == el) {
+        for du in &deriv_unknowns[du_start..] {
             owner[du.sym as usize].get_or_insert(el);
         }
     }
@@ -435,8 +507,12 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
         }
     }
     // Every symbol must now have a definition, except derivative unknowns.
+    let mut is_deriv = vec![false; n_sym];
+    for u in &deriv_unknowns {
+        is_deriv[u.sym as usize] = true;
+    }
     for (k, d) in defs.iter().enumerate() {
-        if d.is_none() && !deriv_unknowns.iter().any(|u| u.sym as usize == k) {
+        if d.is_none() && !is_deriv[k] {
             return Err(CompileError::Internal(format!(
                 "symbol {} has no defining equation after causality",
                 model.symbols[k].name
@@ -445,7 +521,9 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
     }
 
     let defs_copy = defs.clone();
+    deadline::tick(deadline, 0, 1, "resolving the equations")?;
     let mut res = resolve::Resolver::new(model, &mut pool, defs, &deriv_unknowns);
+    res.deadline = opts.deadline;
     res.run()?;
     let resolved = res.finish(&states, &deriv_unknowns)?;
     let mismatches = eliminated_initials(
@@ -457,7 +535,9 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
         &param_values,
     );
     let diag = diagnostics(model, &mut pool, &states, &resolved.sym, &defs_copy, &owner);
+    deadline::tick(deadline, 0, 1, "building the evaluation code")?;
     let mut sys = system::build(model, pool, &caus, states, resolved, &deriv_unknowns, opts)?;
+    deadline::tick(deadline, 0, 1, "building the evaluation code")?;
     sys.input_vars = input_vars;
     sys.diag = diag;
     sys.initial_mismatches = mismatches;

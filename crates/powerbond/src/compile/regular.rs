@@ -118,3 +118,33 @@ fn positive_const(pool: &Pool, e: E) -> bool {
 fn negative_const(pool: &Pool, e: E) -> bool {
     pool.as_const(e).is_some_and(|c| c < 0.0)
 }
+
+/// `Err(ZeroParameter)` when `p` (the C or I of a linear storage element, or a TF/GY
+/// ratio) depends on parameters only and is zero, `-0` or subnormal at their values,
+/// where the element's law in its causality divides by it (`law`, e.g. `e = q / C`): the
+/// first evaluation would be infinite or NaN. Found at compile time, exit 2, naming the
+/// element, instead of a non-finite state at run time.
+pub(crate) fn nonzero_divisor(
+    model: &crate::graph::Model,
+    pool: &Pool,
+    p: E,
+    params: &[f64],
+    element: &str,
+    quantity: &'static str,
+    law: &'static str,
+) -> Result<(), super::CompileError> {
+    if pool.depends_on(p, |v| !matches!(v, Var::Param(_))) {
+        return Ok(());
+    }
+    let value = value_at_params(pool, p, params);
+    if value.is_finite() && value.abs() < f64::MIN_POSITIVE {
+        return Err(super::CompileError::ZeroParameter {
+            element: element.to_string(),
+            quantity,
+            value,
+            law,
+            loc: super::decl_loc(model, &[element]),
+        });
+    }
+    Ok(())
+}

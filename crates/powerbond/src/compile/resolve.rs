@@ -1,5 +1,6 @@
 //! Resolving symbols into expressions of states, time and parameters.
 
+use super::sparse::{greedy_tears, solve_shared, GREEDY_AFTER};
 use super::{decl_loc, elements_of_symbol, CompileError, DerivUnknown, StateDef};
 use crate::compile::system::LoopInfo;
 use crate::expr::{Pool, Var, E};
@@ -14,6 +15,8 @@ pub(crate) struct Resolver<'a> {
     is_deriv: Vec<bool>,
     loops: Vec<LoopInfo>,
     newton: Vec<NewtonLoop>,
+    /// The wall-clock deadline of the compilation, looked at between components.
+    pub deadline: Option<super::Deadline>,
 }
 
 /// A nonlinear algebraic loop, solved by Newton at run time: residuals in the loop
@@ -60,6 +63,7 @@ impl<'a> Resolver<'a> {
             is_deriv,
             loops: Vec::new(),
             newton: Vec::new(),
+            deadline: None,
         }
     }
 
@@ -97,7 +101,8 @@ impl<'a> Resolver<'a> {
             }
         }
         let adj: Vec<Vec<usize>> = (0..n).map(|s| self.deps(s)).collect();
-        for comp in tarjan(&adj) {
+        for (k, comp) in tarjan(&adj).into_iter().enumerate() {
+            super::deadline::tick(self.deadline.as_ref(), k, 1024, "resolving the equations")?;
             let cyclic = comp.len() > 1 || adj[comp[0]].contains(&comp[0]);
             if !cyclic {
                 let s = comp[0];
@@ -133,7 +138,17 @@ impl<'a> Resolver<'a> {
             return Err(CompileError::SignalLoop { blocks, loc });
         }
         let in_comp: std::collections::HashSet<usize> = comp.iter().copied().collect();
-        let (tears, order) = tear(comp, adj, &in_comp);
+        let (mut tears, mut order) = tear(comp, adj, &in_comp);
+        // The depth-first choice can tear far more symbols than needed (every branch of a
+        // hub: a dense linear system of N unknowns, N^3 to eliminate); past a few tears a
+        // greedy choice is tried, kept when it tears fewer (small loops keep the
+        // depth-first tears, and so their equations).
+        if tears.len() > GREEDY_AFTER {
+            let (t2, o2) = greedy_tears(comp, adj);
+            if t2.len() < tears.len() {
+                (tears, order) = (t2, o2);
+            }
+        }
         // Resolve the non-tear members with the tears as unknowns.
         for &s in &order {
             let d = self.defs[s].ok_or_else(|| {
@@ -246,6 +261,7 @@ impl<'a> Resolver<'a> {
             let unknowns: Vec<u32> = deriv.iter().map(|d| d.sym).collect();
             let is_u = |v: Var| matches!(v, Var::Unknown(k) if unknowns.contains(&k));
             let mut residuals = Vec::new();
+            let mut shared: Vec<(E, E)> = Vec::new(); // (dg/dt, sign * param) per row
             for d in deriv {
                 let g = self.subst(d.input);
                 let el = &self.model.elements[d.element];
@@ -274,13 +290,20 @@ impl<'a> Resolver<'a> {
                 let u = self.pool.var(Var::Unknown(d.sym));
                 let w = self.pool.div(u, cp);
                 residuals.push(self.pool.sub(w, dg));
+                shared.push((dg, cp));
             }
             let signs: Vec<f64> = deriv.iter().map(|d| d.out_sign).collect();
             let names: Vec<String> = deriv
                 .iter()
                 .map(|d| self.model.elements[d.element].name.clone())
                 .collect();
-            let sol = solve_linear(self.pool, &residuals, &unknowns, self.model, Some(&signs))
+            super::deadline::tick(
+                self.deadline.as_ref(),
+                0,
+                1,
+                "eliminating the elements in derivative causality",
+            )?;
+            let sol = solve_shared(self.pool, &residuals, &unknowns, &shared, self.model, &signs)
                 .map_err(|e| {
                 match e {
                     LinErr::Nonlinear => CompileError::DerivativeNonlinear {
@@ -333,7 +356,7 @@ impl<'a> Resolver<'a> {
     }
 }
 
-enum LinErr {
+pub(super) enum LinErr {
     Nonlinear,
     Singular,
 }
@@ -349,7 +372,7 @@ enum LinErr {
 /// regular, at every state, angle and parameter value (a pivot chosen by its magnitude
 /// at one sample can vanish elsewhere, e.g. `L^2 m sin(th) cos(th)` at `th = 0`).
 /// Otherwise pivots are chosen by magnitude at a sample point of the parameters.
-fn solve_linear(
+pub(super) fn solve_linear(
     pool: &mut Pool,
     residuals: &[E],
     unknowns: &[u32],
@@ -357,27 +380,35 @@ fn solve_linear(
     col_signs: Option<&[f64]>,
 ) -> Result<Vec<E>, LinErr> {
     let m = unknowns.len();
-    let is_u = |v: Var| matches!(v, Var::Unknown(k) if unknowns.contains(&k));
+    let unknown_set: crate::expr::FxHashSet<u32> = unknowns.iter().copied().collect();
+    let is_u = |v: Var| matches!(v, Var::Unknown(k) if unknown_set.contains(&k));
+    // The matrix column by column: one pass over all the residuals per unknown (they
+    // share subexpressions, which a derivative per entry walked m times: m^3).
     let mut a = vec![vec![pool.c(0.0); m]; m];
-    let mut b = vec![pool.c(0.0); m];
-    for i in 0..m {
-        for j in 0..m {
-            let d = pool.diff(residuals[i], Var::Unknown(unknowns[j]));
-            if pool.depends_on(d, is_u) {
-                return Err(LinErr::Nonlinear);
-            }
+    for j in 0..m {
+        let col = pool.diff_many(residuals, Var::Unknown(unknowns[j]));
+        for (i, d) in col.into_iter().enumerate() {
             a[i][j] = d;
         }
-        // b = -r(0)
-        let r0 = pool.subst(&[residuals[i]], &mut |p, v| is_u(v).then(|| p.c(0.0)))[0];
-        b[i] = pool.neg(r0);
     }
+    for row in &a {
+        if row.iter().any(|&d| pool.depends_on(d, is_u)) {
+            return Err(LinErr::Nonlinear);
+        }
+    }
+    // b = -r(0)
+    let r0 = pool.subst(residuals, &mut |p, v| is_u(v).then(|| p.c(0.0)));
+    let b0: Vec<E> = r0.into_iter().map(|r| pool.neg(r)).collect();
+    let mut b = b0;
     // Numeric sample for pivoting: parameters at their values, other variables at 1.1.
     let params: Vec<f64> = model.params.iter().map(|p| p.value).collect();
+    // (constants, most entries of a sparse matrix, without an evaluation each)
     let sample = |pool: &Pool, e: E| -> f64 {
-        pool.eval(e, &|v| match v {
-            Var::Param(i) => params.get(i as usize).copied().unwrap_or(1.0),
-            _ => 1.1,
+        pool.as_const(e).unwrap_or_else(|| {
+            pool.eval(e, &|v| match v {
+                Var::Param(i) => params.get(i as usize).copied().unwrap_or(1.0),
+                _ => 1.1,
+            })
         })
     };
     let mut an: Vec<Vec<f64>> = a
@@ -462,9 +493,11 @@ fn spd_at_samples(pool: &Pool, a: &[Vec<E>], signs: &[f64], params: &[f64]) -> b
     }
     for k in 0..4 {
         let val = |e: E| {
-            pool.eval(e, &|v| match v {
-                Var::Param(i) => params.get(i as usize).copied().unwrap_or(1.0),
-                other => sample_value(other, k),
+            pool.as_const(e).unwrap_or_else(|| {
+                pool.eval(e, &|v| match v {
+                    Var::Param(i) => params.get(i as usize).copied().unwrap_or(1.0),
+                    other => sample_value(other, k),
+                })
             })
         };
         let mut mm: Vec<Vec<f64>> = (0..m)
@@ -499,7 +532,7 @@ fn spd_at_samples(pool: &Pool, a: &[Vec<E>], signs: &[f64], params: &[f64]) -> b
 }
 
 /// Strongly connected components (iterative Tarjan), dependencies first.
-fn tarjan(adj: &[Vec<usize>]) -> Vec<Vec<usize>> {
+pub(super) fn tarjan(adj: &[Vec<usize>]) -> Vec<Vec<usize>> {
     let n = adj.len();
     let mut index = vec![usize::MAX; n];
     let mut low = vec![0usize; n];

@@ -165,6 +165,10 @@ pub(super) fn connect(
             }
         }
     }
+    let mut bonded = vec![false; port_use.len()];
+    for b in &raw_bonds {
+        (bonded[b.1], bonded[b.3]) = (true, true);
+    }
     for (el, slots) in port_use.iter().enumerate() {
         let it = &spec.elements[el];
         if let Some(p) = slots.iter().position(|s| s.is_none()) {
@@ -182,7 +186,7 @@ pub(super) fn connect(
                 ),
             ));
         }
-        if slots.is_empty() && !raw_bonds.iter().any(|b| b.1 == el || b.3 == el) {
+        if slots.is_empty() && !bonded[el] {
             return Err(err(
                 ErrorKind::Connection,
                 &floc(&it.loc),

@@ -12,7 +12,10 @@ pub(super) fn outputs(
     spec: &ModelSpec,
     floc: &dyn Fn(&Loc) -> Loc,
 ) -> Result<(), ModelError> {
-    // ---- outputs
+    // ---- outputs (names seen so far in a set: a scan of the earlier outputs per output
+    // made this quadratic in their number)
+    let mut seen: std::collections::HashSet<String> =
+        ctx.model.outputs.iter().map(|x| x.name.clone()).collect();
     for o in &spec.outputs {
         let mut v = o.value.clone();
         v.loc = floc(&v.loc);
@@ -24,7 +27,7 @@ pub(super) fn outputs(
                 "the output name 'time' is taken by the time column; choose another name",
             ));
         }
-        if ctx.model.outputs.iter().any(|x| x.name == o.name) {
+        if !seen.insert(o.name.clone()) {
             return Err(err(
                 ErrorKind::Duplicate,
                 &floc(&o.loc),
@@ -64,8 +67,9 @@ pub(super) fn outputs(
         .chain(model.block_states.iter().map(|b| b.sym))
         .map(|s| model.symbols[s as usize].name.as_str())
         .collect();
+    let state_set: std::collections::HashSet<&str> = state_names.iter().copied().collect();
     for (name, _, loc) in &model.sim.nominal.states {
-        if !state_names.contains(&name.as_str()) {
+        if !state_set.contains(name.as_str()) {
             let mut close: Vec<&str> = state_names
                 .iter()
                 .copied()
