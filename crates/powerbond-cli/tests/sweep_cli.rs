@@ -442,3 +442,46 @@ fn simulate_draws_no_progress_bar_off_a_terminal() {
         .collect();
     assert!((last[1] - (-5.0f64).exp()).abs() < 1e-8, "{last:?}");
 }
+
+#[test]
+fn table_format_parquet_writes_the_csv_table_as_parquet() {
+    let dir = temp_dir("msd-parquet");
+    let o = run(&[
+        "sweep",
+        &example("sweeps/msd-damping.toml"),
+        "--vary",
+        "b=4,8,16",
+        "--table-format",
+        "parquet",
+        "--out",
+        p(&dir),
+    ]);
+    assert_code(&o, 0, "sweep --table-format parquet");
+    let csv_path = dir.join("sweep.csv");
+    let csv = std::fs::read_to_string(&csv_path).expect("sweep.csv is still written");
+    let bytes = std::fs::read(dir.join("sweep.parquet")).expect("sweep.parquet");
+    // A Parquet file opens and closes with its magic; it holds the CSV table's cells (the
+    // library's writer on the CSV the sweep wrote; tests/sweep_parquet.rs reads such a
+    // file back cell by cell).
+    assert_eq!(&bytes[..4], b"PAR1");
+    assert_eq!(&bytes[bytes.len() - 4..], b"PAR1");
+    let table = powerbond::sweep::table::Table::parse(&csv, &csv_path).expect("the table");
+    let want = powerbond::sweep::parquet::to_parquet(&table).expect("Parquet");
+    assert!(bytes == want, "sweep.parquet is not the CSV table's Parquet");
+    assert!(stdout(&o).contains("sweep.parquet"), "{}", stdout(&o));
+    // An unknown format is refused before anything runs.
+    let bad = temp_dir("msd-parquet-bad");
+    let o = run(&[
+        "sweep",
+        &example("sweeps/msd-damping.toml"),
+        "--vary",
+        "b=4",
+        "--table-format",
+        "xlsx",
+        "--out",
+        p(&bad),
+    ]);
+    assert_code(&o, 2, "sweep --table-format xlsx");
+    assert!(stderr(&o).contains("xlsx"), "{}", stderr(&o));
+    assert!(!bad.join("sweep.csv").exists());
+}

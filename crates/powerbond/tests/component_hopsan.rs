@@ -4,44 +4,13 @@
 //! bisection here; `variable_laminar_restriction` against `q = K dp` and the closed-form
 //! discharge of a volume.
 
-use powerbond::compile::compile;
-use powerbond::model::{build, read_model_str};
-use powerbond::sim::{simulate, SimResult};
-use powerbond::solve::{Method, SolverOptions};
+mod common;
+use common::{build_error, col, run_tol};
+use powerbond::sim::SimResult;
 
-/// Simulate a model text (sections after `[model]`) with tight tolerances.
+/// Simulate a model text (sections after `[model]`) at rtol 1e-10, atol 1e-14.
 fn run(body: &str, t_end: f64, dt_out: f64) -> SimResult {
-    let text = format!("[model]\nname = \"t\"\n\n{body}");
-    let spec = read_model_str("t.toml", &text).unwrap_or_else(|e| panic!("{e}"));
-    let model = build(&spec).unwrap_or_else(|e| panic!("{e}"));
-    let sys = compile(&model, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
-    let r = simulate(
-        &sys,
-        &SolverOptions {
-            method: Method::Bdf,
-            rtol: 1e-10,
-            atol: vec![1e-14],
-            t_end,
-            dt_out,
-            ..Default::default()
-        },
-    );
-    if let Some(e) = &r.error {
-        panic!("solver failed: {e}");
-    }
-    r
-}
-
-fn build_error(body: &str) -> String {
-    let text = format!("[model]\nname = \"t\"\n\n{body}");
-    match read_model_str("t.toml", &text).and_then(|s| build(&s)) {
-        Ok(_) => panic!("model built, expected an error"),
-        Err(e) => e.to_string(),
-    }
-}
-
-fn col(r: &SimResult, name: &str) -> Vec<f64> {
-    r.column(name).unwrap_or_else(|| panic!("no column {name}"))
+    run_tol(body, t_end, dt_out, 1e-10, 1e-14)
 }
 
 // Hopsan's defaults of HydraulicPressureReliefValve, with p_crack = 199 bar (gauge).
