@@ -25,16 +25,16 @@ pub(super) fn files(model: &Model, code: CCode, lay: &Layout, opts: &FmuOptions)
         env!("CARGO_PKG_VERSION"),
         z.roots
     );
+    // (FMI 2.0 allows providesDirectionalDerivative on both kinds; the wrapper's
+    // fmi2GetDirectionalDerivative takes states as knowns in either)
+    let caps = "canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"true\"";
     if opts.kind != Kind::CoSimulation {
-        let _ = writeln!(
-            x,
-            "  <ModelExchange modelIdentifier=\"{pf}\" canNotUseMemoryManagementFunctions=\"true\"/>"
-        );
+        let _ = writeln!(x, "  <ModelExchange modelIdentifier=\"{pf}\" {caps}/>");
     }
     if opts.kind != Kind::ModelExchange {
         let _ = writeln!(
             x,
-            "  <CoSimulation modelIdentifier=\"{pf}\" canHandleVariableCommunicationStepSize=\"true\" canNotUseMemoryManagementFunctions=\"true\"/>"
+            "  <CoSimulation modelIdentifier=\"{pf}\" canHandleVariableCommunicationStepSize=\"true\" {caps}/>"
         );
     }
     x.push_str(&lay.units_xml());
