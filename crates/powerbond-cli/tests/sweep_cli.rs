@@ -467,7 +467,10 @@ fn table_format_parquet_writes_the_csv_table_as_parquet() {
     assert_eq!(&bytes[bytes.len() - 4..], b"PAR1");
     let table = powerbond::sweep::table::Table::parse(&csv, &csv_path).expect("the table");
     let want = powerbond::sweep::parquet::to_parquet(&table).expect("Parquet");
-    assert!(bytes == want, "sweep.parquet is not the CSV table's Parquet");
+    assert!(
+        bytes == want,
+        "sweep.parquet is not the CSV table's Parquet"
+    );
     assert!(stdout(&o).contains("sweep.parquet"), "{}", stdout(&o));
     // An unknown format is refused before anything runs.
     let bad = temp_dir("msd-parquet-bad");
