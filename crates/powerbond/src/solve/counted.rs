@@ -53,12 +53,15 @@ impl<'a> Counted<'a> {
     pub fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         self.rhs_evals.set(self.rhs_evals.get() + 1);
         self.sys.rhs(t, x, dx);
-        if self.nonfinite.get().is_none() && x.iter().all(|v| v.is_finite()) {
-            if let Some(i) = dx.iter().position(|v| !v.is_finite()) {
-                self.nonfinite.set(Some((t, i)));
+        // One branch-free pass over dx on every call (it vectorises); x is looked at only
+        // when dx has a non-finite value, which is rare. The first version scanned x twice
+        // and dx twice per call: 3 % of a 2,009-state hose line's solve.
+        if !all_finite(dx) && all_finite(x) {
+            if self.nonfinite.get().is_none() {
+                if let Some(i) = dx.iter().position(|v| !v.is_finite()) {
+                    self.nonfinite.set(Some((t, i)));
+                }
             }
-        }
-        if x.iter().all(|v| v.is_finite()) && dx.iter().any(|v| !v.is_finite()) {
             *self.last_bad.borrow_mut() = Some((t, x.to_vec()));
         }
     }
@@ -99,6 +102,11 @@ impl<'a> Counted<'a> {
             }
         });
     }
+}
+
+/// Whether every value is finite, without an early exit (the loop vectorises).
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().fold(true, |ok, e| ok & e.is_finite())
 }
 
 /// A sparse matrix as its (row, col) pattern and the values at those entries.
