@@ -3,7 +3,12 @@
 # star (N series R-C branches on a 0-junction), ladder (RC ladder), sum (a parameter that
 # is a sum of N constants), outputs (N outputs), chain (mass-spring chain of N cells, 4N
 # elements), par (N C and N R directly on one 0-junction: N - 1 C in derivative
-# causality), sumout (an output summing N terms), sumsig (a signal summing N terms).
+# causality), sumout (an output summing N terms), sumsig (a signal summing N terms),
+# hub (the star fed through a resistor: one algebraic loop through every branch R),
+# bridge (N resistors in parallel between two 0-junctions, fed through a resistor, a
+# capacitor on the far side: one loop through every R), ring (a ring of N 0-junctions,
+# each with a resistor to ground, joined by resistors, fed by a flow source into a
+# capacitor on the first: one loop of N - 1 efforts, a sparse cyclic system).
 import sys
 shape, n = sys.argv[1], int(sys.argv[2])
 L = []
@@ -40,6 +45,30 @@ elif shape == "chain":  # mass-spring chain: 1(I) - 0(C) alternating, with R
         L.append(f'i{k}="P{k} -> I{k}"'); L.append(f'a{k}="P{k} -> Z{k}"'); L.append(f'k{k}="Z{k} -> K{k}"')
         if k+1<n: L.append(f'n{k}="Z{k} -> P{k+1}"')
     L += ['[outputs]','x="K0.q"']
+elif shape == "hub":  # the star fed through an R: Se - 1(RS) - 0 - n x 1(R, C)
+    L += ['[model]','name="hub"','[parameters]','R="1 Ohm"','C="1 F"','[elements]','J={type="0"}','S={type="Se",effort="1"}','JS={type="1"}','RS={type="R",R="R"}']
+    for k in range(n):
+        L.append(f'J{k}={{type="1"}}'); L.append(f'R{k}={{type="R",R="R"}}'); L.append(f'C{k}={{type="C",C="C",q0="0"}}')
+    L += ['[bonds]','s="S -> JS"','r="JS -> RS"','h="JS -> J"']
+    for k in range(n):
+        L.append(f'a{k}="J -> J{k}"'); L.append(f'b{k}="J{k} -> R{k}"'); L.append(f'c{k}="J{k} -> C{k}"')
+    L += ['[outputs]','q="C0.q"']
+elif shape == "bridge":  # Se - 1(RS) - 0a - n x 1(R) - 0b - C
+    L += ['[model]','name="bridge"','[parameters]','R="1 Ohm"','C="1 F"','[elements]','S={type="Se",effort="1"}','JS={type="1"}','RS={type="R",R="R"}','A={type="0"}','B={type="0"}','CL={type="C",C="C",q0="0"}']
+    for k in range(n):
+        L.append(f'J{k}={{type="1"}}'); L.append(f'R{k}={{type="R",R="R"}}')
+    L += ['[bonds]','s="S -> JS"','r="JS -> RS"','h="JS -> A"','l="B -> CL"']
+    for k in range(n):
+        L.append(f'a{k}="A -> J{k}"'); L.append(f'b{k}="J{k} -> R{k}"'); L.append(f'c{k}="J{k} -> B"')
+    L += ['[outputs]','q="CL.q"']
+elif shape == "ring":  # Sf into 0_0 (with C); 0_k - 1(R) - 0_k+1 around a ring, R to ground on each 0_k
+    L += ['[model]','name="ring"','[parameters]','R="1 Ohm"','C="1 F"','[elements]','F={type="Sf",flow="1"}','CL={type="C",C="C",q0="0"}']
+    for k in range(n):
+        L.append(f'Z{k}={{type="0"}}'); L.append(f'G{k}={{type="R",R="R"}}'); L.append(f'J{k}={{type="1"}}'); L.append(f'R{k}={{type="R",R="R"}}')
+    L += ['[bonds]','f="F -> Z0"','l="Z0 -> CL"']
+    for k in range(n):
+        L.append(f'g{k}="Z{k} -> G{k}"'); L.append(f'a{k}="Z{k} -> J{k}"'); L.append(f'r{k}="J{k} -> R{k}"'); L.append(f'b{k}="J{k} -> Z{(k+1)%n}"')
+    L += ['[outputs]','q="CL.q"']
 if shape not in ("par","sumout","sumsig"): print("\n".join(L))
 if shape == "par":  # 0-junction with n C and n R directly on it (n-1 C in derivative causality)
     L += ['[model]','name="par"','[parameters]','R="1 Ohm"','C="1 F"','[elements]','J={type="0"}']

@@ -581,8 +581,7 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
         ),
         None => None,
     };
-    let model = load_with(&a.file, &a.set)?;
-    // the wall-clock limit counts compiling too: a deadline inside the compilation
+    // the wall-clock limit counts reading, building and compiling the model too
     let deadline = a
         .wall_clock_limit
         .and_then(|w| powerbond::experiment::wall_clock_limit(w).ok())
@@ -590,6 +589,13 @@ fn simulate(a: SimArgs) -> Result<(), Failure> {
             start: started,
             limit,
         });
+    let sets = a
+        .set
+        .iter()
+        .map(|s| parse_set(s))
+        .collect::<Result<Vec<_>, _>>()?;
+    let model =
+        powerbond::model::load_within(&a.file, &sets, deadline.as_ref()).map_err(failure)?;
     let sys = powerbond::error::compile_placed(
         &model,
         &CompileOptions {

@@ -111,12 +111,12 @@ pub fn simulate_streaming(
     res
 }
 
-/// Run an experiment with a bar of the simulated time, stopped by SIGINT/SIGTERM (see
-/// [`powerbond::experiment::run_controlled`]).
+/// Run an experiment on its prepared model with a bar of the simulated time, stopped by
+/// SIGINT/SIGTERM (see [`powerbond::experiment::run_prepared`]).
 pub fn run_experiment(
     ex: &Experiment,
     source: &dyn ModelSource,
-    set: &[(String, String)],
+    prepared: &experiment::Prepared,
     quiet: bool,
 ) -> Result<ExperimentResult, ModelError> {
     let pb = sim_bar(&ex.name, quiet);
@@ -125,7 +125,7 @@ pub fn run_experiment(
         progress: if pb.is_hidden() { None } else { Some(&show) },
         cancel: Some(crate::signals::cancel_flag()),
     };
-    let res = experiment::run_controlled(ex, source, set, &control);
+    let res = experiment::run_prepared(ex, source, prepared, &control);
     pb.finish();
     res
 }

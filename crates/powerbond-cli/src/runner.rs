@@ -54,15 +54,30 @@ pub fn run_all(
         interrupted: None,
         finished: 0,
     };
-    // Each override goes to the scenarios whose model has that parameter.
+    // Each override goes to the scenarios whose model has that parameter: every model
+    // read and built once, with its overrides (experiment::prepare), and run as built.
+    // A model that does not build without the overrides stops the batch; one that does
+    // not build with them is that scenario's input error (reported when its turn comes).
+    let mut prepared = Vec::new();
     let mut names = Vec::new();
     for (ex, source) in &list {
-        names.push(experiment::model_param_names(ex, source.as_ref()).map_err(crate::failure)?);
+        match experiment::prepare(ex, source.as_ref(), &opts.set) {
+            Ok(p) => {
+                names.push(p.param_names.clone());
+                prepared.push(Ok(p));
+            }
+            Err(e) => {
+                let plain =
+                    experiment::prepare(ex, source.as_ref(), &[]).map_err(crate::failure)?;
+                names.push(plain.param_names);
+                prepared.push(Err(e));
+            }
+        }
     }
-    let sets = experiment::overrides_per_scenario(&names, &opts.set)
+    experiment::overrides_per_scenario(&names, &opts.set)
         .map_err(|m| crate::bad_input(anyhow::anyhow!(m)))?;
     let cancel = crate::signals::cancel_flag();
-    for ((ex, source), set) in list.into_iter().zip(sets) {
+    for ((ex, source), prep) in list.into_iter().zip(prepared) {
         if cancel.load(std::sync::atomic::Ordering::Relaxed) {
             out.interrupted.get_or_insert(ex.name.clone());
             break;
@@ -74,7 +89,9 @@ pub fn run_all(
                 crate::tname(&ex.description)
             );
         }
-        let res = match crate::progress::run_experiment(&ex, source.as_ref(), &set, opts.quiet) {
+        let run = prep
+            .and_then(|p| crate::progress::run_experiment(&ex, source.as_ref(), &p, opts.quiet));
+        let res = match run {
             Ok(r) => r,
             Err(e) => {
                 out.input_errors.push((ex.name.clone(), e.to_string()));

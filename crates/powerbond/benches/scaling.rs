@@ -6,7 +6,7 @@
 //! ```sh
 //! cargo bench -p powerbond --bench scaling            # a few minutes on a shared machine
 //! cargo bench -p powerbond --bench scaling -- --quick # the three smaller sizes
-//! cargo bench -p powerbond --bench scaling -- parallel hub # only these shapes
+//! cargo bench -p powerbond --bench scaling -- hub bridge ring # only these shapes
 //! ```
 //!
 //! Shapes:
@@ -18,8 +18,13 @@
 //! * `doubled`: the ladder with a second capacitor on each 0-junction (N capacitors in
 //!   derivative causality, each coupled to its neighbours only: a sparse linear system);
 //! * `hub`: the star fed through a resistor (Se, 1-junction with R, then the hub): one
-//!   algebraic loop through every branch resistor, solved as a dense linear system of N
-//!   tears (still about N^3: docs/performance.md);
+//!   algebraic loop through every branch resistor (one tear), whose solution every state
+//!   derivative holds: a dense Jacobian of N^2 entries, so N^2 at best;
+//! * `bridge`: N resistors in parallel between two 0-junctions, fed through a resistor,
+//!   a capacitor on the far side: one loop through every resistor;
+//! * `ring`: a ring of N 0-junctions, each with a resistor to ground, joined by
+//!   resistors, fed by a flow source into a capacitor on the first: one loop of about N
+//!   tears (a sparse cyclic linear system, eliminated symbolically);
 //! * `parallel`: one 0-junction with N capacitors and N resistors directly on it (N - 1
 //!   capacitors in derivative causality: one dense linear system of N - 1 unknowns);
 //! * `sum`: one parameter defined as a sum of N constants;
@@ -108,6 +113,38 @@ fn model(shape: &str, n: usize) -> String {
             }
             line("[outputs]\nq = \"C0.q\"".into());
         }
+        "bridge" => {
+            line("[model]\nname = \"bridge\"\n[parameters]\nR = \"1 Ohm\"\nC = \"1 F\"\n[elements]\nS = { type = \"Se\", effort = \"1\" }\nJS = { type = \"1\" }\nRS = { type = \"R\", R = \"R\" }\nA = { type = \"0\" }\nB = { type = \"0\" }\nCL = { type = \"C\", C = \"C\", q0 = \"0\" }".into());
+            for k in 0..n {
+                line(format!(
+                    "J{k} = {{ type = \"1\" }}\nR{k} = {{ type = \"R\", R = \"R\" }}"
+                ));
+            }
+            line(
+                "[bonds]\ns = \"S -> JS\"\nr = \"JS -> RS\"\nh = \"JS -> A\"\nl = \"B -> CL\""
+                    .into(),
+            );
+            for k in 0..n {
+                line(format!(
+                    "a{k} = \"A -> J{k}\"\nb{k} = \"J{k} -> R{k}\"\nc{k} = \"J{k} -> B\""
+                ));
+            }
+            line("[outputs]\nq = \"CL.q\"".into());
+        }
+        "ring" => {
+            line("[model]\nname = \"ring\"\n[parameters]\nR = \"1 Ohm\"\nC = \"1 F\"\n[elements]\nF = { type = \"Sf\", flow = \"1\" }\nCL = { type = \"C\", C = \"C\", q0 = \"0\" }".into());
+            for k in 0..n {
+                line(format!("Z{k} = {{ type = \"0\" }}\nG{k} = {{ type = \"R\", R = \"R\" }}\nJ{k} = {{ type = \"1\" }}\nR{k} = {{ type = \"R\", R = \"R\" }}"));
+            }
+            line("[bonds]\nf = \"F -> Z0\"\nl = \"Z0 -> CL\"".into());
+            for k in 0..n {
+                line(format!(
+                    "g{k} = \"Z{k} -> G{k}\"\na{k} = \"Z{k} -> J{k}\"\nr{k} = \"J{k} -> R{k}\"\nb{k} = \"J{k} -> Z{}\"",
+                    (k + 1) % n
+                ));
+            }
+            line("[outputs]\nq = \"CL.q\"".into());
+        }
         "parallel" => {
             line("[model]\nname = \"parallel\"\n[parameters]\nR = \"1 Ohm\"\nC = \"1 F\"\n[elements]\nJ = { type = \"0\" }".into());
             for k in 0..n {
@@ -182,12 +219,14 @@ fn main() {
         .filter(|a| !a.starts_with("--"))
         .collect();
     // (shape, N): the series is N, 2N, 4N, 8N
-    let shapes: [(&str, usize); 8] = [
+    let shapes: [(&str, usize); 10] = [
         ("chain", 5_000),
         ("ladder", 5_000),
         ("star", 5_000),
         ("doubled", 1_000),
-        ("hub", 25),
+        ("hub", 100),
+        ("bridge", 5_000),
+        ("ring", 50),
         ("parallel", 1_000),
         ("sum", 25_000),
         ("outputs", 10_000),

@@ -1,8 +1,10 @@
-//! The first result (issue 18): `powerbond run` asks for a scenario's parameter names
-//! (`experiment::model_param_names`, which builds the model) before it runs the scenario;
-//! the run takes that model instead of building it again. The run must give the same
-//! trajectory, bit for bit, as a run on a thread that never asked for the names, and a
-//! run with other overrides must not take a model built without them.
+//! The first result (issue 18): `powerbond run` needs a scenario's parameter names before
+//! it runs the scenario; `experiment::prepare` reads and builds the model once (the
+//! overrides that name its parameters included) and `experiment::run_prepared` runs that
+//! model without building it again. The run must give the same trajectory, bit for bit,
+//! as a plain `run_controlled`, with and without an override, and the model is read once
+//! per scenario (it was read and built twice when an override was given: the store of
+//! built models was keyed without the command line's overrides).
 
 use powerbond::experiment::{self, RunControl};
 use std::path::Path;
@@ -42,24 +44,45 @@ fn a_run_after_the_names_equals_a_fresh_run() {
     .join()
     .expect("the thread");
     let (ex, source) = step();
-    let names = experiment::model_param_names(&ex, source.as_ref()).expect("the names");
-    assert!(names.iter().any(|n| n == "cyl.M_L"), "{names:?}");
-    let r = experiment::run_controlled(&ex, source.as_ref(), &[], &RunControl::default())
-        .expect("runs");
-    assert_eq!(
-        bits(&r),
-        fresh.0,
-        "the run on the model built for the names"
+    let plain = experiment::prepare(&ex, source.as_ref(), &[]).expect("prepares");
+    assert!(
+        plain.param_names.iter().any(|n| n == "cyl.M_L"),
+        "{:?}",
+        plain.param_names
     );
-    // built for the names without the override: a run with it builds its own model
-    let _ = experiment::model_param_names(&ex, source.as_ref()).expect("the names");
-    let m = experiment::run_controlled(
-        &ex,
-        source.as_ref(),
-        &[("cyl.M_L".into(), "650 kg".into())],
-        &RunControl::default(),
-    )
-    .expect("runs");
+    let r = experiment::run_prepared(&ex, source.as_ref(), &plain, &RunControl::default())
+        .expect("runs");
+    assert_eq!(bits(&r), fresh.0, "the run on the prepared model");
+    // the override naming a parameter is applied; one naming none is left out
+    let set = [
+        ("cyl.M_L".to_string(), "650 kg".to_string()),
+        ("no_such_parameter".to_string(), "1".to_string()),
+    ];
+    let counting = Counting {
+        inner: source.as_ref(),
+        reads: std::cell::Cell::new(0),
+    };
+    let prep = experiment::prepare(&ex, &counting, &set).expect("prepares");
+    assert_eq!(prep.applied, set[..1].to_vec());
+    let m = experiment::run_prepared(&ex, &counting, &prep, &RunControl::default()).expect("runs");
     assert_eq!(bits(&m), fresh.1, "a run with an override");
+    assert_eq!(
+        counting.reads.get(),
+        1,
+        "the model is read once per scenario"
+    );
     assert_ne!(fresh.0, fresh.1, "the load mass changes the trajectory");
+}
+
+/// A model source that counts the reads of model files.
+struct Counting<'a> {
+    inner: &'a dyn experiment::ModelSource,
+    reads: std::cell::Cell<usize>,
+}
+
+impl experiment::ModelSource for Counting<'_> {
+    fn model_text(&self, path: &str) -> Result<(String, String), powerbond::ModelError> {
+        self.reads.set(self.reads.get() + 1);
+        self.inner.model_text(path)
+    }
 }

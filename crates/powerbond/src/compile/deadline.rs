@@ -52,3 +52,34 @@ pub(crate) fn tick(
         _ => Ok(()),
     }
 }
+
+/// What stopped loading a model under a deadline ([`crate::model::build_within`]): a
+/// problem of the model, or the wall-clock limit ([`CompileError::WallClockLimit`]).
+#[derive(Debug)]
+pub(crate) enum LoadStop {
+    /// The model is wrong (exit code 2 in the CLI).
+    Model(crate::model::ModelError),
+    /// The limit was used up (exit code 3).
+    Clock(CompileError),
+}
+
+impl From<crate::model::ModelError> for LoadStop {
+    fn from(e: crate::model::ModelError) -> Self {
+        LoadStop::Model(e)
+    }
+}
+
+impl From<LoadStop> for crate::Error {
+    fn from(s: LoadStop) -> Self {
+        match s {
+            LoadStop::Model(e) => crate::Error::Model(e),
+            LoadStop::Clock(e) => e.into(),
+        }
+    }
+}
+
+/// [`Deadline::check`] on an optional deadline, as a [`LoadStop`].
+pub(crate) fn at(d: Option<&Deadline>, stage: &str) -> Result<(), LoadStop> {
+    d.map_or(Ok(()), |d| d.check(stage))
+        .map_err(LoadStop::Clock)
+}

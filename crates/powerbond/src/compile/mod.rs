@@ -10,7 +10,7 @@
 //! are linear and are eliminated the same way, which leaves one state with the
 //! combined parameter (m1 + m2, J1 + r^2 J2, C1 + C2, L + K^2 C).
 
-mod deadline;
+pub(crate) mod deadline;
 mod error;
 mod monitor;
 mod newton;

@@ -168,15 +168,28 @@ impl<'a> Resolver<'a> {
             residuals.push(self.pool.sub(zv, rd));
         }
         let unknowns: Vec<u32> = tears.iter().map(|&z| z as u32).collect();
-        let mut elements: Vec<String> = comp
-            .iter()
-            .flat_map(|&s| elements_of_symbol(self.model, s as u32))
-            .filter(|n| {
-                self.model
-                    .element_index(n)
-                    .is_none_or(|i| !self.model.elements[i].kind.is_junction())
-            })
-            .collect();
+        // the loop's elements other than junctions, by index (a lookup by name per
+        // symbol was members x elements: N^2 for a loop through N branches)
+        let mut elements: Vec<String> = Vec::new();
+        for &s in comp {
+            let els = match self.model.symbols[s].kind {
+                SymbolKind::Effort(b) | SymbolKind::Flow(b) => {
+                    vec![self.model.bonds[b].from, self.model.bonds[b].to]
+                }
+                SymbolKind::Stored(el) => vec![el],
+                // signal blocks (never an element's name: one name space)
+                _ => {
+                    elements.extend(elements_of_symbol(self.model, s as u32));
+                    continue;
+                }
+            };
+            for el in els {
+                let e = &self.model.elements[el];
+                if !e.kind.is_junction() {
+                    elements.push(e.name.clone());
+                }
+            }
+        }
         elements.sort();
         elements.dedup();
         let names: Vec<String> = tears.iter().map(|&z| self.name(z)).collect();

@@ -335,10 +335,29 @@ fn qualify(expr: &str, inst: &str, fluid: &str, params: &[ParamDef]) -> String {
 
 /// Expand every component instance of `spec` into elements, blocks and bonds.
 pub fn expand_all(spec: &mut ModelSpec) -> Result<(), ModelError> {
+    expand_within(spec, None, &mut None)
+}
+
+/// [`expand_all`] under a wall-clock deadline: when it has passed (looked at every 256
+/// instances), expansion stops with the error in `stopped` and `Ok` (the caller reports it).
+pub(crate) fn expand_within(
+    spec: &mut ModelSpec,
+    deadline: Option<&crate::compile::Deadline>,
+    stopped: &mut Option<crate::compile::CompileError>,
+) -> Result<(), ModelError> {
     let instances = std::mem::take(&mut spec.components);
     let mut port_map: HashMap<String, String> = HashMap::new();
     let names: Vec<String> = instances.iter().map(|i| i.name.clone()).collect();
-    for inst in &instances {
+    for (k, inst) in instances.iter().enumerate() {
+        if let Err(e) = crate::compile::deadline::tick(
+            deadline,
+            k,
+            256,
+            "building the model: expanding the components",
+        ) {
+            *stopped = Some(e);
+            return Ok(());
+        }
         let mut loc = inst.type_loc.clone();
         if loc.file.is_empty() {
             loc.file = spec.file.clone();

@@ -170,7 +170,7 @@ pub fn shaker(only: &[String]) -> Result<Vec<Scenario>, String> {
 /// The parameter overrides `set` (NAME, VALUE) of a batch of scenarios (`powerbond run
 /// FOLDER --set`), per scenario: an override applies to the scenarios whose model has
 /// that parameter (`params[i]`: the parameter names of scenario i's model, from
-/// [`super::model_param_names`]); one that no scenario has is a mistake, an error naming
+/// [`super::prepare`]); one that no scenario has is a mistake, an error naming
 /// it and the first scenario's first parameters.
 pub fn overrides_per_scenario(
     params: &[Vec<String>],

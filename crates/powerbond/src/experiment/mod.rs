@@ -77,8 +77,8 @@ pub use plot::{PlotKind, PlotPanel, PlotSpec};
 pub use read::read_experiment_str;
 pub use report::{summary_csv, summary_table, warnings_csv, warnings_text};
 pub use run::{
-    compile_for, model_param_names, run, run_compiled, run_controlled, run_with_progress,
-    EmbeddedSource, FileSource, ModelSource, RunControl,
+    compile_for, prepare, run, run_compiled, run_controlled, run_prepared, run_with_progress,
+    EmbeddedSource, FileSource, ModelSource, Prepared, RunControl,
 };
 pub use tables::ResultTable;
 

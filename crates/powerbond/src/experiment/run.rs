@@ -62,54 +62,89 @@ impl ModelSource for EmbeddedSource {
     }
 }
 
-/// The parameter names of an experiment's model (after component expansion).
-pub fn model_param_names(
+/// A scenario's model read and built once ([`prepare`]), for [`run_prepared`]: a
+/// front-end that needs the parameter names before it runs (to send each `--set` to the
+/// scenarios whose model has that parameter) builds each model once, overrides included.
+pub struct Prepared {
+    /// The model, built with the experiment's `[set]` and the overrides in `applied`.
+    pub model: crate::graph::Model,
+    /// The names of its parameters (after component expansion): the names an override
+    /// may give.
+    pub param_names: Vec<String>,
+    /// The overrides of `extra_set` that were applied: those naming one of
+    /// `param_names`, in their order.
+    pub applied: Vec<(String, String)>,
+    /// Seconds spent reading and building (counted in the run's
+    /// [`ExperimentResult::seconds`]).
+    pub seconds: f64,
+}
+
+/// Read and build the model of `ex` once: the experiment's `[set]`, then those of the
+/// front-end's overrides `extra_set` that name one of its parameters (the others are
+/// left out, listed by neither; [`super::overrides_per_scenario`] reports an override that
+/// no scenario has). Run it with [`run_prepared`].
+pub fn prepare(
     ex: &Experiment,
     source: &dyn ModelSource,
-) -> Result<Vec<String>, ModelError> {
+    extra_set: &[(String, String)],
+) -> Result<Prepared, ModelError> {
+    let start = std::time::Instant::now();
     let (text, name) = source.model_text(&ex.model)?;
     let mut spec = crate::model::read_model_str(&name, &text)?;
     for (k, v) in &ex.set {
         spec.set(k, v);
     }
+    // the names an override may give: the parameters after component expansion (what
+    // the builder matches overrides against)
+    let param_names: Vec<String> = if extra_set.is_empty() {
+        Vec::new()
+    } else {
+        let mut expanded = spec.clone();
+        crate::components::expand_all(&mut expanded)
+            .map_err(|e| crate::model::submodel::with_chain(&spec, e))?;
+        expanded.params.iter().map(|p| p.name.clone()).collect()
+    };
+    let applied: Vec<(String, String)> = extra_set
+        .iter()
+        .filter(|(k, _)| param_names.contains(k))
+        .cloned()
+        .collect();
+    for (k, v) in &applied {
+        spec.set(k, v);
+    }
     let model = crate::model::build(&spec)?;
-    let names = model.params.iter().map(|p| p.name.clone()).collect();
-    BUILT.with(|b| {
-        let mut b = b.borrow_mut();
-        if b.len() >= MAX_BUILT {
-            b.remove(0);
-        }
-        b.push((name, text, ex.set.clone(), model));
-    });
-    Ok(names)
-}
-
-/// Most models [`model_param_names`] keeps for the runs that follow it.
-const MAX_BUILT: usize = 16;
-
-/// A model built by [`model_param_names`]: model name, model text, overrides, model.
-type Built = (String, String, Vec<(String, String)>, crate::graph::Model);
-
-thread_local! {
-    /// The models [`model_param_names`] built on this thread (model name, model text,
-    /// overrides, model): a front-end that asks for the names before it runs the
-    /// experiment would otherwise build the model twice (a sixth of the instructions of
-    /// `powerbond run` of the shaker's step). [`run_controlled`] takes the one built from
-    /// the same text with the same overrides instead of building it again; a build is a
-    /// function of these (and of the submodel files, read a moment before).
-    static BUILT: std::cell::RefCell<Vec<Built>> = const { std::cell::RefCell::new(Vec::new()) };
-}
-
-/// The model [`model_param_names`] built from `text` (named `name`) with the overrides
-/// `set`, taken from its store; None when there is none.
-fn take_built(name: &str, text: &str, set: &[(String, String)]) -> Option<crate::graph::Model> {
-    BUILT.with(|b| {
-        let mut b = b.borrow_mut();
-        let k = b
-            .iter()
-            .position(|(n, t, s, _)| n == name && t == text && s.as_slice() == set)?;
-        Some(b.remove(k).3)
+    let param_names = model.params.iter().map(|p| p.name.clone()).collect();
+    Ok(Prepared {
+        model,
+        param_names,
+        applied,
+        seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// Run an experiment on its [`prepare`]d model (not read nor built again for a time or
+/// frequency experiment; band and drive-iteration experiments build the models of their
+/// own runs from `source`, with the overrides `prepared.applied`).
+pub fn run_prepared(
+    ex: &Experiment,
+    source: &dyn ModelSource,
+    prepared: &Prepared,
+    control: &RunControl<'_>,
+) -> Result<ExperimentResult, ModelError> {
+    match &ex.kind {
+        Kind::Band(b) => {
+            return super::band::run(ex, b, source, &prepared.applied, control.cancel.as_ref())
+        }
+        Kind::Ilc(s) => {
+            return super::ilc::run(ex, s, source, &prepared.applied, control.cancel.as_ref())
+        }
+        _ => {}
+    }
+    let start = std::time::Instant::now();
+    let sys = compile_for(ex, &prepared.model)?;
+    let mut result = run_compiled(ex, &prepared.model, &sys, control)?;
+    result.seconds = prepared.seconds + start.elapsed().as_secs_f64();
+    Ok(result)
 }
 
 /// Run an experiment; `extra_set` are overrides from the command line, applied after the
@@ -171,16 +206,11 @@ pub fn run_controlled(
     let start = std::time::Instant::now();
     let (text, name) = source.model_text(&ex.model)?;
     let set: Vec<(String, String)> = ex.set.iter().chain(extra_set).cloned().collect();
-    let model = match take_built(&name, &text, &set) {
-        Some(m) => m,
-        None => {
-            let mut spec = crate::model::read_model_str(&name, &text)?;
-            for (k, v) in &set {
-                spec.set(k, v);
-            }
-            crate::model::build(&spec)?
-        }
-    };
+    let mut spec = crate::model::read_model_str(&name, &text)?;
+    for (k, v) in &set {
+        spec.set(k, v);
+    }
+    let model = crate::model::build(&spec)?;
     let sys = compile_for(ex, &model)?;
     let mut result = run_compiled(ex, &model, &sys, control)?;
     result.seconds = start.elapsed().as_secs_f64();

@@ -12,7 +12,7 @@ pub use crate::spec::{
     MonitorSpec, OutputSpec, ParamBound, ParamDecl, ParamSpec, PortSpec, SignalSpec, SourceMap,
     Spanned, Value,
 };
-pub use build::{build, BLOCK_TYPES, ELEMENT_TYPES};
+pub use build::{build, build_within, BLOCK_TYPES, ELEMENT_TYPES};
 pub(crate) use toml::guard_text;
 pub use toml::{
     read_input_file, read_model_file, read_model_str, text_of, FORMAT_VERSION, MAX_FILE_BYTES,
@@ -27,4 +27,32 @@ pub fn load(path: &std::path::Path) -> Result<crate::graph::Model, ModelError> {
 /// Read and validate a model from text (`file` names it in messages).
 pub fn load_str(file: &str, text: &str) -> Result<crate::graph::Model, ModelError> {
     build(&read_model_str(file, text)?)
+}
+
+/// Read a model file and build it ([`build_within`]) under a wall-clock deadline, `sets`
+/// applied (`name = value`, as `--set`) between reading and building. The deadline is
+/// looked at after reading and between the building stages; when it has passed, the
+/// error is [`crate::compile::CompileError::WallClockLimit`] (`stopped while reading the
+/// model` or `while building the model: STAGE`).
+pub fn load_within(
+    path: &std::path::Path,
+    sets: &[(String, String)],
+    deadline: Option<&crate::compile::Deadline>,
+) -> Result<crate::graph::Model, crate::Error> {
+    let mut spec = read_model_file(path)?;
+    if let Some(d) = deadline {
+        d.check("reading the model")
+            .map_err(|e| crate::Error::Compile {
+                loc: crate::graph::Loc {
+                    file: spec.file.clone(),
+                    line: 0,
+                    col: 0,
+                },
+                error: Box::new(e),
+            })?;
+    }
+    for (name, value) in sets {
+        spec.set(name, value);
+    }
+    build_within(&spec, deadline)
 }

@@ -206,17 +206,13 @@ pub(crate) fn build(
         });
     }
 
-    // ---- Jacobian (exact, sparse): row by row over each row's dependencies
+    // ---- Jacobian (exact, sparse): column by column, each column over the rows that
+    // depend on its state, in one pass over their shared expressions (a derivative per
+    // entry walked a shared subexpression once per entry: N^3 for a hub of N branches
+    // whose rows all hold one loop solution; docs/performance.md, "Scaling with model
+    // size"). The entries are the same expressions either way.
     let n = states.len();
-    let mut entries: Vec<(usize, usize, E)> = Vec::new();
-    for (i, &f) in derivs.iter().enumerate() {
-        for j in pool.state_deps(f) {
-            let d = pool.diff(f, Var::State(j));
-            if !pool.is_const(d, 0.0) {
-                entries.push((i, j as usize, d));
-            }
-        }
-    }
+    let mut entries = jacobian_entries(&mut pool, &derivs, n);
     // Nonlinear loops: the chain rule adds entries (rows fed by loop unknowns) x
     // (states the loop residuals depend on).
     let loop_solver = if newton.is_empty() {
@@ -237,9 +233,11 @@ pub(crate) fn build(
         )
         .map_err(CompileError::Internal)?;
         let zero = pool.c(0.0);
+        let present: crate::expr::FxHashSet<(usize, usize)> =
+            entries.iter().map(|&(a, b, _)| (a, b)).collect();
         for i in ls.z_rows() {
             for j in ls.x_columns() {
-                if !entries.iter().any(|&(a, b, _)| a == i && b == j) {
+                if !present.contains(&(i, j)) {
                     entries.push((i, j, zero));
                 }
             }
@@ -398,4 +396,34 @@ pub(crate) fn build(
         });
     }
     Ok(sys)
+}
+
+/// The structurally non-zero entries `(row, column, d derivs[row] / d x_column)` of the
+/// Jacobian of `derivs` with respect to the `n` states. One [`Pool::diff_many`] per
+/// column over the rows that depend on that state: the cost is the size of those rows'
+/// expressions per column, so a shared subexpression (the solution of an algebraic loop
+/// that every row uses) is differentiated once per column, not once per entry.
+fn jacobian_entries(pool: &mut Pool, derivs: &[E], n: usize) -> Vec<(usize, usize, E)> {
+    let mut rows_of: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (i, &f) in derivs.iter().enumerate() {
+        for j in pool.state_deps(f) {
+            if let Some(r) = rows_of.get_mut(j as usize) {
+                r.push(i);
+            }
+        }
+    }
+    let mut entries = Vec::new();
+    for (j, rows) in rows_of.iter().enumerate() {
+        if rows.is_empty() {
+            continue;
+        }
+        let roots: Vec<E> = rows.iter().map(|&i| derivs[i]).collect();
+        let col = pool.diff_many(&roots, Var::State(j as u32));
+        for (&i, d) in rows.iter().zip(col) {
+            if !pool.is_const(d, 0.0) {
+                entries.push((i, j, d));
+            }
+        }
+    }
+    entries
 }

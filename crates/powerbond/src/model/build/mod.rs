@@ -20,6 +20,8 @@ mod outputs;
 mod params;
 pub(crate) mod revalue;
 
+use crate::compile::deadline::{self, LoadStop};
+use crate::compile::Deadline;
 use crate::graph::{Loc, Model};
 use crate::spec::{ModelError, ModelSpec};
 use ctx::Ctx;
@@ -45,12 +47,48 @@ pub fn build(spec: &ModelSpec) -> Result<Model, ModelError> {
 /// [`build`], and the checks it made on parameter values, for
 /// [`revalue::Revalue`] to replay on other values of the parameters.
 pub(crate) fn build_checked(spec: &ModelSpec) -> Result<(Model, Vec<ctx::ValueCheck>), ModelError> {
-    build_flat(spec).map_err(|e| super::submodel::with_chain(spec, e))
+    build_flat(spec, None).map_err(|s| match s {
+        LoadStop::Model(e) => super::submodel::with_chain(spec, e),
+        // (no deadline: never)
+        LoadStop::Clock(e) => {
+            ModelError::new(crate::spec::ErrorKind::Io, Loc::default(), e.to_string())
+        }
+    })
 }
 
-fn build_flat(spec: &ModelSpec) -> Result<(Model, Vec<ctx::ValueCheck>), ModelError> {
+/// [`build`] under a wall-clock deadline (the CLI's `--wall-clock-limit`, which counts
+/// loading the model too): looked at between the stages and while the components are
+/// expanded; when it has passed, the error is [`crate::compile::CompileError::WallClockLimit`]
+/// (`stopped while building the model: STAGE`) at the model's file, class `Failed`.
+pub fn build_within(spec: &ModelSpec, deadline: Option<&Deadline>) -> Result<Model, crate::Error> {
+    build_flat(spec, deadline)
+        .map(|(m, _)| m)
+        .map_err(|s| match s {
+            LoadStop::Model(e) => crate::Error::Model(super::submodel::with_chain(spec, e)),
+            LoadStop::Clock(e) => crate::Error::Compile {
+                loc: Loc {
+                    file: spec.file.clone(),
+                    line: 0,
+                    col: 0,
+                },
+                error: Box::new(e),
+            },
+        })
+}
+
+fn build_flat(
+    spec: &ModelSpec,
+    deadline: Option<&Deadline>,
+) -> Result<(Model, Vec<ctx::ValueCheck>), LoadStop> {
+    let at = |stage: &str| deadline::at(deadline, &format!("building the model: {stage}"));
+    at("expanding the components")?;
     let mut spec = spec.clone();
-    crate::components::expand_all(&mut spec)?;
+    let mut stopped = None;
+    crate::components::expand_within(&mut spec, deadline, &mut stopped)?;
+    if let Some(e) = stopped {
+        return Err(LoadStop::Clock(e));
+    }
+    at("applying the overrides")?;
     params::apply_overrides(&mut spec)?;
     let file = spec.file.clone();
     let floc = |l: &Loc| -> Loc {
@@ -77,22 +115,33 @@ fn build_flat(spec: &ModelSpec) -> Result<(Model, Vec<ctx::ValueCheck>), ModelEr
             .unwrap_or_else(|| "model".into());
     }
 
+    at("the parameters")?;
     let seen = params::check_names(&spec, &floc)?;
     params::params(&mut ctx, &spec, &seen, &floc)?;
     let ranges = check_bounds(&ctx.model, &spec)?;
     ctx.checks.extend(ranges);
+    at("the elements")?;
     let defs = elements::declare(&mut ctx, &spec, &floc)?;
     let kinds: Vec<elements::Kind> = defs.iter().map(|d| d.kind).collect();
+    at("the bonds")?;
     bonds::connect(&mut ctx, &spec, &kinds, &floc)?;
     elements::name_quantities(&mut ctx, &spec, &defs)?;
     bonds::name_quantities(&mut ctx, &spec)?;
+    at("the signal blocks")?;
     let block_syms = blocks::declare(&mut ctx, &spec, &floc)?;
+    at("the element laws")?;
     elements::laws(&mut ctx, &spec, &defs, &floc)?;
-    for (b, &out) in spec.blocks.iter().zip(&block_syms) {
+    at("the signal blocks")?;
+    for (k, (b, &out)) in spec.blocks.iter().zip(&block_syms).enumerate() {
+        if k % 1024 == 1023 {
+            at("the signal blocks")?;
+        }
         blocks::build_block(&mut ctx, b, out, &floc)?;
     }
     blocks::check_depth(&ctx.model)?;
+    at("the outputs")?;
     outputs::outputs(&mut ctx, &spec, &floc)?;
+    at("checking the units")?;
     crate::dims::check(&spec, &ctx.model)?;
     Ok((ctx.model, ctx.checks))
 }
