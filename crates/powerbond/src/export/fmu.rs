@@ -25,7 +25,7 @@ use super::{write_atomic, ExportError};
 use crate::compile::output_units::si_symbol;
 use crate::compile::{System, Unit};
 use crate::expr::Var;
-use crate::graph::Model;
+use crate::graph::{Atol, Model};
 use crate::units::Dimension;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -131,6 +131,8 @@ pub(super) struct VarDesc {
     pub unit: Option<String>,
     /// The 1-based position of the state this is the derivative of.
     pub derivative: Option<usize>,
+    /// The nominal magnitude (states only; see [`state_nominals`]).
+    pub nominal: Option<f64>,
 }
 
 fn unit_of_dim(d: Option<Dimension>) -> Option<(String, Dimension)> {
@@ -259,6 +261,32 @@ pub(super) fn guid_of(src: &str) -> String {
     )
 }
 
+/// The nominal of each state as the FMU declares it (`nominal` in modelDescription.xml, and
+/// `fmi3GetNominalsOfContinuousStates` / `fmi2GetNominalsOfContinuousStates`), in the
+/// state's SI units.
+///
+/// Importers take a state's absolute tolerance from its nominal: FMPy's CVODE as
+/// `atol_i = rtol * nominal_i`. So the nominal is chosen such that this gives,
+/// at the model's own `[simulation]` rtol, an absolute tolerance no looser than
+/// `powerbond simulate` uses: with `atol = "nominal"` it is the state's nominal magnitude
+/// ([`System::nominals`], at the default parameters), with a value `atol = a` the smaller of
+/// that magnitude and `a / rtol`. A state the model integrates with an absolute tolerance
+/// far below its magnitude (a draining tank whose level goes to zero under a square root)
+/// is then integrated so by the importer too, instead of with `rtol` times its magnitude.
+pub fn state_nominals(model: &Model, sys: &System) -> Vec<f64> {
+    let magnitude = sys.nominals();
+    match model.sim.atol {
+        Atol::Nominal => magnitude,
+        Atol::Value(a) => {
+            let scale = a / model.sim.rtol;
+            if !(scale.is_finite() && scale > 0.0) {
+                return magnitude;
+            }
+            magnitude.into_iter().map(|v| v.min(scale)).collect()
+        }
+    }
+}
+
 /// Per-state nominal magnitudes as a C initializer.
 pub(super) fn nominals_c(nominals: &[f64]) -> String {
     if nominals.is_empty() {
@@ -307,6 +335,7 @@ pub(super) fn layout(model: &Model, sys: &System, opts: &FmuOptions, code: &CCod
             start: (!derived).then(|| v.params[i]),
             unit: add_unit(unit_of_dim(p.dim)),
             derivative: None,
+            nominal: None,
         });
     }
     // the internal step (always present: the wrapper is the same)
@@ -319,6 +348,7 @@ pub(super) fn layout(model: &Model, sys: &System, opts: &FmuOptions, code: &CCod
         start: Some(opts.step),
         unit: add_unit(unit_of_dim(Some(Dimension::new(0, 0, 1, 0, 0, 0, 0)))),
         derivative: None,
+        nominal: None,
     });
     let state_base = vars.len();
     // outputs that are exactly a state of the same name are the state itself
@@ -333,6 +363,7 @@ pub(super) fn layout(model: &Model, sys: &System, opts: &FmuOptions, code: &CCod
             _ => None,
         })
         .collect();
+    let nominals = state_nominals(model, sys);
     for (i, s) in v.state_names.iter().enumerate() {
         let output = out_is_state.contains(&Some(i));
         vars.push(VarDesc {
@@ -344,6 +375,7 @@ pub(super) fn layout(model: &Model, sys: &System, opts: &FmuOptions, code: &CCod
             start: None,
             unit: None,
             derivative: None,
+            nominal: nominals.get(i).copied(),
         });
     }
     let der_base = vars.len();
@@ -357,6 +389,7 @@ pub(super) fn layout(model: &Model, sys: &System, opts: &FmuOptions, code: &CCod
             start: None,
             unit: None,
             derivative: Some(state_base + i + 1),
+            nominal: None,
         });
     }
     let mut out_index = Vec::new();
@@ -385,6 +418,7 @@ pub(super) fn layout(model: &Model, sys: &System, opts: &FmuOptions, code: &CCod
             start: None,
             unit,
             derivative: None,
+            nominal: None,
         });
     }
     units.sort_by(|a, b| a.0.cmp(&b.0));
@@ -456,7 +490,7 @@ pub(super) fn layout(model: &Model, sys: &System, opts: &FmuOptions, code: &CCod
         ders,
         roots,
         init,
-        nominals: sys.nominals(),
+        nominals,
     }
 }
 

@@ -86,6 +86,9 @@ pub(super) fn files(model: &Model, code: CCode, lay: &Layout, opts: &FmuOptions)
         if let Some(d) = var.derivative {
             let _ = write!(x, " derivative=\"{d}\"");
         }
+        if let Some(n) = var.nominal {
+            let _ = write!(x, " nominal=\"{n:?}\"");
+        }
         x.push_str("/>\n");
     }
     for k in 0..z.roots {
