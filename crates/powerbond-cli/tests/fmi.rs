@@ -2,11 +2,12 @@
 //! crates/powerbond-py/setup.sh, which .ci/run runs before cargo's tests):
 //! - `fmpy.validation.validate_fmu` finds no problem in the FMUs of the shaker scenarios and
 //!   every example model (FMI 3.0 and 2.0, model exchange and co-simulation in one FMU);
-//! - FMPy's model exchange (its CVODE, rtol 1e-6; 1e-10 for the relief scenario, the full
-//!   circuit and the two tank models, where CVODE at 1e-6 is not that accurate itself)
-//!   reproduces `powerbond simulate` (rtol 1e-9) within 1e-4 of each output's range on the
-//!   shaker step and sine scenarios, the full circuit, the relief scenario (events) and the
-//!   verification models;
+//! - FMPy's model exchange (its CVODE at rtol 1e-6; the FMUs' state nominals give it the
+//!   model's own absolute tolerances) reproduces `powerbond simulate` (rtol 1e-9) within
+//!   1e-4 of each output's range on the shaker step and sine scenarios and the verification
+//!   models; on the relief scenario (events) and the full circuit, where no integrator is
+//!   within 1e-4 at rtol 1e-6 (powerbond's own `simulate` neither), within 3 times
+//!   powerbond's own error at rtol 1e-6, and within 1e-4 at CVODE's rtol 1e-10;
 //! - co-simulation with a 1e-4 s communication step (internal RK4 step 1e-4 s) within 1e-3 on
 //!   the shaker step;
 //! - a start value set through FMPy changes the result as `--set` does.
@@ -245,37 +246,30 @@ fn fmus_pass_fmpy_validation_and_reproduce_powerbond() {
         models.extend(f);
     }
     let mut lines = String::new();
-    // CVODE's relative tolerance: 1e-6, but 1e-10 where CVODE at 1e-6 is itself not within
-    // 1e-4 of the range (checked: its error shrinks with its tolerance, 1e-2 -> 2e-4 -> 1e-5
-    // on the relief scenario at 1e-6, 1e-8, 1e-10): the cavitating relief scenario, the
-    // full circuit and the draining tanks (sqrt of the level at the end).
-    let rtol_for = |name: &str| {
-        if [
-            "relief",
-            "full_circuit",
-            "tank_orifice",
-            "tank_two_orifices",
-        ]
-        .contains(&name)
-        {
-            1e-10
-        } else {
-            1e-6
-        }
-    };
-    // every check on the FMUs of both versions: `name/fmiV` in the report
+    // every check on the FMUs of both versions: `name/fmiV@rtol` in the report (CVODE's
+    // relative tolerance 1e-6, the issue's; the FMUs' state nominals give CVODE the
+    // model's own absolute tolerances, see `state_nominals`)
+    let line_at =
+        |name: &str, fmu: &Path, r: &Path, t: f64, dt: f64, what: &str, st: &str, rtol: f64| {
+            let mut l = String::new();
+            for ver in VERSIONS {
+                l += &format!(
+                    "{name}/fmi{ver}@{rtol:e}|{}|{}|{t}|{dt}|{what}|{st}|{rtol:e}\n",
+                    versioned(fmu, ver).display(),
+                    r.display(),
+                );
+            }
+            l
+        };
     let line = |name: &str, fmu: &Path, r: &Path, t: f64, dt: f64, what: &str, st: &str| {
-        let mut l = String::new();
-        for ver in VERSIONS {
-            l += &format!(
-                "{name}/fmi{ver}|{}|{}|{t}|{dt}|{what}|{st}|{:e}\n",
-                versioned(fmu, ver).display(),
-                r.display(),
-                rtol_for(name)
-            );
-        }
-        l
+        line_at(name, fmu, r, t, dt, what, st, 1e-6)
     };
+    // Where no integrator is within 1e-4 of the converged solution at rtol 1e-6 (the
+    // relief scenario, the full circuit: powerbond's own `simulate` at rtol 1e-6 is 1.2e-2
+    // and 1.5e-3 off, CVODE with nominals 1e-4 times smaller no better: the local error
+    // control's global error, not the FMU), FMPy at rtol 1e-6 is held to at most 3 times
+    // powerbond's own error at rtol 1e-6, and at rtol 1e-10 to 1e-4.
+    let mut own_error: std::collections::BTreeMap<String, f64> = Default::default();
     // every example: validation; the verification models also against simulate
     for m in &models {
         let stem = m.file_stem().unwrap().to_string_lossy().into_owned();
@@ -353,6 +347,28 @@ fn fmus_pass_fmpy_validation_and_reproduce_powerbond() {
         }
         powerbond(&sim.iter().map(|s| s.as_str()).collect::<Vec<_>>());
         lines += &line(&c.name, &fmu, &r, c.t_end, c.dt, "me", "");
+        if RTOL_BOUND.contains(&c.name.as_str()) {
+            lines += &line_at(&c.name, &fmu, &r, c.t_end, c.dt, "me", "", 1e-10);
+            // powerbond's own error at rtol 1e-6 (the model's atol), against the same
+            // reference
+            let r6 = d.join(format!("{}_rtol6.csv", c.name));
+            let r_text = r.to_string_lossy().into_owned();
+            let sim6: Vec<String> = sim
+                .iter()
+                .map(|a| match a.as_str() {
+                    "1e-9" => "1e-6".to_string(),
+                    _ if *a == r_text => r6.to_string_lossy().into_owned(),
+                    _ => a.clone(),
+                })
+                .collect();
+            powerbond(&sim6.iter().map(|s| s.as_str()).collect::<Vec<_>>());
+            let e = largest_error(&r, &r6);
+            eprintln!(
+                "{}: powerbond simulate at rtol 1e-6: largest error / range {e:.2e}",
+                c.name
+            );
+            own_error.insert(c.name.clone(), e);
+        }
         if c.name == "step" {
             lines += &line(&c.name, &fmu, &r, c.t_end, 1e-4, "cs", "");
             // a start value through FMPy against --set: the supply pressure at 150 bar
@@ -406,7 +422,15 @@ fn fmus_pass_fmpy_validation_and_reproduce_powerbond() {
             }
             "CMP" => {
                 let (err, range): (f64, f64) = (f[4].parse().unwrap(), f[5].parse().unwrap());
-                let tol = if f[2] == "cs" { 1e-3 } else { 1e-4 };
+                let (case, rtol) = f[1].split_once('@').unwrap();
+                let base = case.split('/').next().unwrap();
+                let tol = if f[2] == "cs" {
+                    1e-3
+                } else if rtol == "1e-6" && own_error.contains_key(base) {
+                    1e-4_f64.max(3.0 * own_error[base])
+                } else {
+                    1e-4
+                };
                 // a constant output (range 0) is compared to its size
                 let scale = if range > 0.0 { range } else { 1.0 };
                 let rel = err / scale;
@@ -431,6 +455,30 @@ fn fmus_pass_fmpy_validation_and_reproduce_powerbond() {
         "FMPy checks failed:\n{}",
         failures.join("\n")
     );
+}
+
+/// The scenarios where the integrator's global error at rtol 1e-6 exceeds 1e-4 of the
+/// range whatever the implementation (see the test).
+const RTOL_BOUND: [&str; 2] = ["relief", "full_circuit"];
+
+/// The largest error over the columns of `b` against `a`, each divided by the column's
+/// range in `a` (1 for a constant column, as the FMPy comparison).
+fn largest_error(a: &Path, b: &Path) -> f64 {
+    let (na, _, ra) = common::result_csv(a);
+    let (nb, _, rb) = common::result_csv(b);
+    assert_eq!(na, nb);
+    assert_eq!(ra.len(), rb.len());
+    let mut worst = 0.0_f64;
+    for k in 1..na.len() {
+        let col: Vec<f64> = ra.iter().map(|r| r[k]).collect();
+        let lo = col.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = col.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let scale = if hi > lo { hi - lo } else { 1.0 };
+        for (x, y) in ra.iter().zip(&rb) {
+            worst = worst.max((x[k] - y[k]).abs() / scale);
+        }
+    }
+    worst
 }
 
 /// Refusals: exit 2 and the reason, and no file left behind.
