@@ -412,10 +412,13 @@ fn fmus_pass_fmpy_validation_and_reproduce_powerbond() {
     );
     let mut failures = Vec::new();
     let mut worst: std::collections::BTreeMap<String, f64> = Default::default();
+    let (mut validated, mut problems) = (0usize, 0usize);
     for l in stdout.lines() {
         let f: Vec<&str> = l.split('|').collect();
         match f[0] {
             "VALIDATE" => {
+                validated += 1;
+                problems += f[2].parse::<usize>().unwrap_or(1);
                 if f[2] != "0" {
                     failures.push(format!("{}: validation: {}", f[1], f[3]));
                 }
@@ -447,6 +450,7 @@ fn fmus_pass_fmpy_validation_and_reproduce_powerbond() {
             _ => failures.push(l.to_string()),
         }
     }
+    eprintln!("fmpy.validation.validate_fmu: {validated} FMUs, {problems} problems");
     for (k, w) in &worst {
         eprintln!("{k}: largest error / range {w:.2e}");
     }
