@@ -131,7 +131,7 @@ pub(super) struct VarDesc {
     pub unit: Option<String>,
     /// The 1-based position of the state this is the derivative of.
     pub derivative: Option<usize>,
-    /// The nominal magnitude (states only; see [`state_nominals`]).
+    /// The declared nominal (states only; see [`state_nominals`]).
     pub nominal: Option<f64>,
 }
 
@@ -175,7 +175,7 @@ pub(super) struct Layout {
     pub roots: Vec<Vec<usize>>,
     /// Initial unknowns (variables).
     pub init: Vec<usize>,
-    /// The nominal magnitude of each state.
+    /// The declared nominal of each state ([`state_nominals`]).
     pub nominals: Vec<f64>,
 }
 
