@@ -2,10 +2,12 @@
 //! independent reference: `relief_valve_lag` against the closed form of its first-order
 //! lag (below and at full opening) and against its steady characteristic solved by
 //! bisection here; `variable_laminar_restriction` against `q = K dp` and the closed-form
-//! discharge of a volume.
+//! discharge of a volume; `ls_pump` against its regulator ODE written out here (RK4) and
+//! the closed-form steady state of its droop; `valve_4_3_ls` against the closed-form
+//! charge of a volume on its LS port and the orifice law of its lands.
 
 mod common;
-use common::{build_error, col, run_tol};
+use common::{build_error, col, rk4, run_tol};
 use powerbond::sim::SimResult;
 
 /// Simulate a model text (sections after `[model]`) at rtol 1e-10, atol 1e-14.
@@ -209,4 +211,192 @@ p = "vol.p"
         e = e.max((p - exact).abs() / p0);
     }
     assert!(e < 1e-7, "discharge error {e}");
+}
+
+/// A load-sensing pump at 100 rad/s (D_max 1e-4 m^3/rad) into 1 L drained by a laminar
+/// load K; its LS port held at 30 bar, margin 20 bar, r_p 1e8 Pa s/m^3.
+const LS_K: f64 = 1e-9;
+const LS_RP: f64 = 1e8;
+fn ls_pump_model(c_leak: f64) -> String {
+    format!(
+        r#"
+[components]
+fluid = {{ type = "fluid", beta = "1e9 Pa" }}
+drive = {{ type = "speed_source", w = "100 rad/s" }}
+tank = {{ type = "tank" }}
+pump = {{ type = "ls_pump", D_max = "1e-4 m^3", dp_margin = "20 bar", r_p = "{LS_RP} Pa*s/m^3", C_leak = "{c_leak} m^3/(s*Pa)", t_up = "0.05 s", t_down = "0.04 s", eps0 = 0.2 }}
+ls = {{ type = "pressure_source", P = "30 bar" }}
+vol = {{ type = "volume", V = "1e-3 m^3", p0 = "40 bar", p_knee = "1e-3 Pa" }}
+load = {{ type = "laminar_restriction", R = "{r} Pa*s/m^3" }}
+[bonds]
+b1 = "drive.a -> pump.shaft"
+b2 = "tank.in -> pump.in"
+b3 = "pump.out -> vol.a"
+b4 = "vol.a -> load.a"
+b5 = "load.b -> tank.in"
+b6 = "ls.out -> pump.LS"
+[outputs]
+p = "vol.p"
+eps = "pump.eps"
+q = "pump.q"
+"#,
+        r = 1.0 / LS_K
+    )
+}
+
+#[test]
+fn ls_pump_follows_its_regulator_ode() {
+    // The documented equations, written out: states p, z, eps (defaults l_p 7e7,
+    // omega_1 200, tau_v 1 ms, p_nom 70 bar, w_nom 125, p_atm 1 bar).
+    let (w, d, beta, v) = (100.0, 1e-4, 1e9, 1e-3);
+    let (lp, om1, tauv, pnom, wnom, patm) = (7e7, 200.0, 1e-3, 70e5, 125.0, 1e5);
+    let (tup, tdn, pls, dm) = (0.05, 0.04, 30e5, 20e5);
+    let f = |_t: f64, x: &[f64]| {
+        let (p, z, eps) = (x[0], x[1], x[2]);
+        let e = pls + dm - p;
+        let l = lp * (pnom / (p + patm).max(1.0)).sqrt() * wnom / w;
+        let dz = (e - LS_RP * z) / l;
+        let qc = z + dz / om1;
+        let rt = ((p.abs()).max(1e5) / pnom).sqrt();
+        let mut r = ((qc / (d * w) - eps) / tauv).clamp(-rt / tdn, rt / tup);
+        if (eps >= 1.0 && r > 0.0) || (eps <= 0.0 && r < 0.0) {
+            r = 0.0;
+        }
+        let q = eps.clamp(0.0, 1.0) * d * w;
+        vec![(q - LS_K * p) * beta / v, dz, r]
+    };
+    let r = run(&ls_pump_model(0.0), 0.4, 0.002);
+    let xs = rk4(&[40e5, 0.0, 0.2], 2e-6, &r.t, f);
+    let (ps, es) = (col(&r, "p"), col(&r, "eps"));
+    let (mut ep, mut ee) = (0.0f64, 0.0f64);
+    for i in 0..r.t.len() {
+        ep = ep.max((ps[i] - xs[i][0]).abs());
+        ee = ee.max((es[i] - xs[i][2]).abs());
+    }
+    // the pressure swings between about 25 and 60 bar on the way
+    assert!(ep < 1e-4 * 50e5, "pressure error {ep} Pa");
+    assert!(ee < 1e-4, "displacement error {ee}");
+}
+
+#[test]
+fn ls_pump_holds_the_margin_minus_its_droop() {
+    // At rest q = e / r_p = K p (no leakage): p = (p_LS + dp_margin) / (1 + r_p K);
+    // with leakage C: e / r_p - C p = K p.
+    for c in [0.0, 2e-10] {
+        let r = run(&ls_pump_model(c), 2.0, 0.01);
+        let p = *col(&r, "p").last().unwrap();
+        let exact = 50e5 / (1.0 + LS_RP * (LS_K + c));
+        assert!(
+            (p - exact).abs() < 1e-6 * exact,
+            "C_leak {c}: steady p {p}, closed form {exact}"
+        );
+        let q = *col(&r, "q").last().unwrap();
+        assert!((q - LS_K * exact).abs() < 1e-6 * LS_K * exact, "q {q}");
+    }
+}
+
+#[test]
+fn ls_valve_senses_the_open_work_port() {
+    // P 100 bar, A 40 bar, B 20 bar (sources), L into 1e-5 m^3 through R_L = 1e11:
+    // tau = R_L V / beta = 1 ms. The spool steps from +0.5 to -0.5 at 0.05 s (order 0),
+    // so p_L = p_A (1 - exp(-t / tau)), then p_B + (p_L(0.05) - p_B) exp(-(t - 0.05) / tau).
+    let (pa, pb, tau) = (40e5, 20e5, 1e-3);
+    let r = run(
+        r#"
+[components]
+fluid = { type = "fluid", beta = "1e9 Pa", rho = "850 kg/m^3" }
+sp = { type = "pressure_source", P = "100 bar" }
+sa = { type = "pressure_source", P = "40 bar" }
+sb = { type = "pressure_source", P = "20 bar" }
+tank = { type = "tank" }
+v = { type = "valve_4_3_ls", u = "if(t >= 0.05[s], -0.5, 0.5)", Cd = 0.7, d_spool = "5 mm", x_max = "2 mm", lap_PA = "1e-4 m", A_leak = "0 m^2", dp_lam = "1e3 Pa", R_L = "1e11 Pa*s/m^3" }
+vl = { type = "volume", V = "1e-5 m^3", p0 = "0 Pa", p_knee = "1e-3 Pa" }
+[bonds]
+b1 = "sp.out -> v.P"
+b2 = "v.T -> tank.in"
+b3 = "v.A -> sa.out"
+b4 = "v.B -> sb.out"
+b5 = "v.L -> vl.a"
+[outputs]
+pl = "vl.p"
+q_PA = "v.q_PA"
+q_PB = "v.q_PB"
+q_L = "v.q_L"
+"#,
+        0.1,
+        0.0005,
+    );
+    let pl1 = pa * (1.0 - (-0.05f64 / tau).exp());
+    let (pls, qpa, qpb) = (col(&r, "pl"), col(&r, "q_PA"), col(&r, "q_PB"));
+    let k = 0.7 * std::f64::consts::PI * 5e-3 * (2.0f64 / 850.0).sqrt();
+    let open = 0.5 * 2e-3 - 1e-4;
+    let mut e = 0.0f64;
+    for (i, &t) in r.t.iter().enumerate() {
+        let (exact, qa, qb) = if t < 0.05 {
+            (
+                pa * (1.0 - (-t / tau).exp()),
+                k * open * (60e5f64).sqrt(),
+                0.0,
+            )
+        } else {
+            (
+                pb + (pl1 - pb) * (-(t - 0.05) / tau).exp(),
+                0.0,
+                k * open * (80e5f64).sqrt(),
+            )
+        };
+        if (t - 0.05).abs() > 1e-9 {
+            e = e.max((pls[i] - exact).abs());
+            assert!(
+                (qpa[i] - qa).abs() < 1e-9 * k * 1e-3 * 3e3,
+                "t {t}: q_PA {}",
+                qpa[i]
+            );
+            assert!(
+                (qpb[i] - qb).abs() < 1e-9 * k * 1e-3 * 3e3,
+                "t {t}: q_PB {}",
+                qpb[i]
+            );
+        }
+    }
+    assert!(e < 1e-6 * pa, "LS pressure error {e} Pa");
+    // the LS flow is the volume's charge: q_L = C dp_L/dt = (p_B - p_L) / R_L at the end
+    let ql = *col(&r, "q_L").last().unwrap();
+    let pend = *pls.last().unwrap();
+    assert!((ql - (pb - pend) / 1e11).abs() < 1e-15, "q_L {ql}");
+}
+
+#[test]
+fn ls_valve_blends_the_sensed_pressure_across_the_centre() {
+    // u = 0: x = 0, s = 0.5, p_load = (p_A + p_B) / 2; u = 0.5 x_sw / x_max: s = 0.75.
+    for (u, s) in [(0.0, 0.5), (0.25e-3, 0.75)] {
+        let r = run(
+            &format!(
+                r#"
+[components]
+fluid = {{ type = "fluid" }}
+sp = {{ type = "pressure_source", P = "100 bar" }}
+sa = {{ type = "pressure_source", P = "40 bar" }}
+sb = {{ type = "pressure_source", P = "20 bar" }}
+tank = {{ type = "tank" }}
+v = {{ type = "valve_4_3_ls", u = "{u}", x_max = "2 mm", x_sw = "1e-6 m" }}
+vl = {{ type = "volume", V = "1e-5 m^3", p_knee = "1e-3 Pa" }}
+[bonds]
+b1 = "sp.out -> v.P"
+b2 = "v.T -> tank.in"
+b3 = "v.A -> sa.out"
+b4 = "v.B -> sb.out"
+b5 = "v.L -> vl.a"
+[outputs]
+pload = "v.p_load"
+pl = "vl.p"
+"#
+            ),
+            0.01,
+            0.001,
+        );
+        let want = 20e5 + s * 20e5;
+        assert!((col(&r, "pload")[3] - want).abs() < 1e-6, "u {u}");
+        assert!((col(&r, "pl").last().unwrap() - want).abs() < 1e-3 * want);
+    }
 }

@@ -7,9 +7,9 @@ use crate::graph::Domain;
 use crate::spec::ModelError;
 use crate::units::Dimension as D;
 
-const DISP: D = D::VOLUME; // m^3/rad (rad is dimensionless)
+pub(super) const DISP: D = D::VOLUME; // m^3/rad (rad is dimensionless)
 
-const PORTS: &[PortDef] = &[
+pub(super) const PORTS: &[PortDef] = &[
     port("in", Domain::Hydraulic, "suction (low-pressure) port"),
     port("out", Domain::Hydraulic, "delivery (high-pressure) port"),
     port(
@@ -19,7 +19,7 @@ const PORTS: &[PortDef] = &[
     ),
 ];
 
-const LOSSES: [ParamDef; 4] = [
+pub(super) const LOSSES: [ParamDef; 4] = [
     pd(
         "C_leak",
         "m^3/(s Pa)",
@@ -50,7 +50,7 @@ const LOSSES: [ParamDef; 4] = [
     ),
 ];
 
-const OUTS: &[crate::components::SignalDef] = &[
+pub(super) const OUTS: &[crate::components::SignalDef] = &[
     sig(
         "q",
         "m^3/s",
@@ -65,7 +65,7 @@ const OUTS: &[crate::components::SignalDef] = &[
 /// The machine graph: shaft 1-junction `S` -> MTF (ratio `disp`) -> 1-junction `H`
 /// between `in` and `out` (ideal flow `disp w`, torque `disp (p_out - p_in)`), leakage
 /// R between `out` and `in`, friction R on the shaft.
-fn machine(ex: &mut Expansion<'_>, disp: &str) -> Result<(), ModelError> {
+pub(super) fn machine(ex: &mut Expansion<'_>, disp: &str) -> Result<(), ModelError> {
     check_signs(ex, &["w_reg"], &["C_leak", "b", "T_c"])?;
     for n in ["in", "out"] {
         ex.element(n, "0", &[("domain", "hydraulic".into())]);

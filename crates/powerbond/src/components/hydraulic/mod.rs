@@ -7,6 +7,8 @@ mod fluid;
 mod hose;
 mod laminar;
 mod laminar_variable;
+mod ls_pump;
+mod ls_valve;
 mod machines;
 mod orifice;
 mod relief_valve;
@@ -43,6 +45,7 @@ pub static ALL: &[&ComponentDef] = &[
     &valves::VALVE_2_2,
     &valves::VALVE_3_2,
     &valves::VALVE_4_3,
+    &ls_valve::VALVE_4_3_LS,
     &valves::RELIEF_VALVE_POPPET,
     &valves::PRESSURE_REDUCING_VALVE,
     &valves::FLOW_CONTROL_VALVE,
@@ -50,6 +53,7 @@ pub static ALL: &[&ComponentDef] = &[
     &machines::PUMP,
     &machines::VARIABLE_PUMP,
     &machines::PC_PUMP,
+    &ls_pump::LS_PUMP,
     &machines::HYDRAULIC_MOTOR,
     &sensors::PRESSURE_SENSOR,
     &sensors::FLOW_SENSOR,

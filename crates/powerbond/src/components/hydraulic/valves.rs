@@ -9,7 +9,7 @@
 //! 1967, eq. 3-5, regularised below `dp_lam` as in `orifice`).
 
 use crate::components::parts::{check_signs, choice, pd, port, sig};
-use crate::components::{ComponentDef, Expansion, ParamDef};
+use crate::components::{ComponentDef, Expansion, ParamDef, SignalDef};
 use crate::graph::Domain;
 use crate::spec::ModelError;
 use crate::units::Dimension as D;
@@ -312,6 +312,117 @@ fn expand_32(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
     Ok(())
 }
 
+/// The parameters of `valve_4_3` (shared with `valve_4_3_ls`).
+pub(super) const PARAMS_43: [ParamDef; 18] = [
+    CD,
+    pd(
+        "d_spool",
+        "m",
+        D::LENGTH,
+        Some("6 mm"),
+        "spool diameter (sets the default area gradient)",
+    ),
+    pd(
+        "w",
+        "m",
+        D::LENGTH,
+        Some("pi * d_spool"),
+        "area gradient dA/dx of each land (> 0)",
+    ),
+    pd(
+        "x_max",
+        "m",
+        D::LENGTH,
+        Some("1 mm"),
+        "stroke at u = 1 (> 0)",
+    ),
+    pd(
+        "lap_PA",
+        "m",
+        D::LENGTH,
+        Some("0 m"),
+        "lap of land P-A (+ overlap, - underlap)",
+    ),
+    pd("lap_BT", "m", D::LENGTH, Some("lap_PA"), "lap of land B-T"),
+    pd("lap_PB", "m", D::LENGTH, Some("lap_PA"), "lap of land P-B"),
+    pd("lap_AT", "m", D::LENGTH, Some("lap_PA"), "lap of land A-T"),
+    pd(
+        "A_leak",
+        "m^2",
+        D::AREA,
+        Some("1e-10 m^2"),
+        "leakage area of a closed land (>= 0)",
+    ),
+    pd(
+        "centre",
+        "1",
+        D::NONE,
+        Some("0"),
+        "centre variant: 0 closed, 1 open, 2 tandem, 3 float (literal)",
+    ),
+    pd(
+        "A_c",
+        "m^2",
+        D::AREA,
+        Some("w * x_max"),
+        "area of each centre passage at x = 0 (>= 0)",
+    ),
+    pd(
+        "x_c",
+        "m",
+        D::LENGTH,
+        Some("0.2 * x_max"),
+        "stroke that closes the centre passages (> 0)",
+    ),
+    pd(
+        "spool_order",
+        "1",
+        D::NONE,
+        Some("0"),
+        "spool dynamics: 0 none, 1 first order, 2 second order (literal)",
+    ),
+    pd(
+        "tau",
+        "s",
+        D::TIME,
+        Some("5 ms"),
+        "time constant (order 1, > 0)",
+    ),
+    pd(
+        "omega",
+        "rad/s",
+        D::FREQUENCY,
+        Some("300 rad/s"),
+        "natural frequency (order 2, > 0)",
+    ),
+    pd(
+        "zeta",
+        "1",
+        D::NONE,
+        Some("0.7"),
+        "damping ratio (order 2, >= 0)",
+    ),
+    pd(
+        "v_max",
+        "m/s",
+        D::VELOCITY,
+        Some("1e3 m/s"),
+        "largest spool speed (orders 1, 2; > 0)",
+    ),
+    DP_LAM,
+];
+
+/// The signal outputs of `valve_4_3` (shared with `valve_4_3_ls`).
+pub(super) const OUTPUTS_43: [SignalDef; 7] = [
+    sig("x", "m", "spool position"),
+    sig("q_A", "m^3/s", "flow out at A"),
+    sig("q_B", "m^3/s", "flow out at B"),
+    sig("q_PA", "m^3/s", "flow P to A"),
+    sig("q_BT", "m^3/s", "flow B to T"),
+    sig("q_PB", "m^3/s", "flow P to B"),
+    sig("q_AT", "m^3/s", "flow A to T"),
+];
+
 /// `valve_4_3`.
 pub static VALVE_4_3: ComponentDef = ComponentDef {
     type_name: "valve_4_3",
@@ -348,41 +459,14 @@ the lands alone), 1 open (P, A, B, T all connected), 2 tandem (P to T, A and B b
         port("A", H, "work port A (q_A positive out of the valve)"),
         port("B", H, "work port B (q_B positive out of the valve)"),
     ],
-    params: &[
-        CD,
-        pd("d_spool", "m", D::LENGTH, Some("6 mm"), "spool diameter (sets the default area gradient)"),
-        pd("w", "m", D::LENGTH, Some("pi * d_spool"), "area gradient dA/dx of each land (> 0)"),
-        pd("x_max", "m", D::LENGTH, Some("1 mm"), "stroke at u = 1 (> 0)"),
-        pd("lap_PA", "m", D::LENGTH, Some("0 m"), "lap of land P-A (+ overlap, - underlap)"),
-        pd("lap_BT", "m", D::LENGTH, Some("lap_PA"), "lap of land B-T"),
-        pd("lap_PB", "m", D::LENGTH, Some("lap_PA"), "lap of land P-B"),
-        pd("lap_AT", "m", D::LENGTH, Some("lap_PA"), "lap of land A-T"),
-        pd("A_leak", "m^2", D::AREA, Some("1e-10 m^2"), "leakage area of a closed land (>= 0)"),
-        pd("centre", "1", D::NONE, Some("0"), "centre variant: 0 closed, 1 open, 2 tandem, 3 float (literal)"),
-        pd("A_c", "m^2", D::AREA, Some("w * x_max"), "area of each centre passage at x = 0 (>= 0)"),
-        pd("x_c", "m", D::LENGTH, Some("0.2 * x_max"), "stroke that closes the centre passages (> 0)"),
-        pd("spool_order", "1", D::NONE, Some("0"), "spool dynamics: 0 none, 1 first order, 2 second order (literal)"),
-        pd("tau", "s", D::TIME, Some("5 ms"), "time constant (order 1, > 0)"),
-        pd("omega", "rad/s", D::FREQUENCY, Some("300 rad/s"), "natural frequency (order 2, > 0)"),
-        pd("zeta", "1", D::NONE, Some("0.7"), "damping ratio (order 2, >= 0)"),
-        pd("v_max", "m/s", D::VELOCITY, Some("1e3 m/s"), "largest spool speed (orders 1, 2; > 0)"),
-        DP_LAM,
-    ],
+    params: &PARAMS_43,
     inputs: &[sig("u", "1", "command -1..1 (required)")],
-    outputs: &[
-        sig("x", "m", "spool position"),
-        sig("q_A", "m^3/s", "flow out at A"),
-        sig("q_B", "m^3/s", "flow out at B"),
-        sig("q_PA", "m^3/s", "flow P to A"),
-        sig("q_BT", "m^3/s", "flow B to T"),
-        sig("q_PB", "m^3/s", "flow P to B"),
-        sig("q_AT", "m^3/s", "flow A to T"),
-    ],
+    outputs: &OUTPUTS_43,
     uses_fluid: true,
     expand: expand_43,
 };
 
-fn expand_43(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
+pub(super) fn expand_43(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
     check_signs(
         ex,
         &["w", "x_max", "x_c", "tau", "omega", "v_max", "dp_lam"],
