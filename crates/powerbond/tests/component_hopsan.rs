@@ -348,13 +348,13 @@ q_L = "v.q_L"
         if (t - 0.05).abs() > 1e-9 {
             e = e.max((pls[i] - exact).abs());
             assert!(
-                (qpa[i] - qa).abs() < 1e-9 * k * 1e-3 * 3e3,
-                "t {t}: q_PA {}",
+                (qpa[i] - qa).abs() < 1e-7 * 1.2e-3,
+                "t {t}: q_PA {}, exact {qa}",
                 qpa[i]
             );
             assert!(
-                (qpb[i] - qb).abs() < 1e-9 * k * 1e-3 * 3e3,
-                "t {t}: q_PB {}",
+                (qpb[i] - qb).abs() < 1e-7 * 1.2e-3,
+                "t {t}: q_PB {}, exact {qb}",
                 qpb[i]
             );
         }
@@ -370,7 +370,8 @@ q_L = "v.q_L"
 fn ls_valve_blends_the_sensed_pressure_across_the_centre() {
     // u = 0: x = 0, s = 0.5, p_load = (p_A + p_B) / 2; u = 0.5 x_sw / x_max: s = 0.75.
     for (u, s) in [(0.0, 0.5), (0.25e-3, 0.75)] {
-        let r = run(
+        // (atol 1e-6 Pa: the LS volume starts at 0 Pa with a 10 us time constant)
+        let r = run_tol(
             &format!(
                 r#"
 [components]
@@ -394,6 +395,8 @@ pl = "vl.p"
             ),
             0.01,
             0.001,
+            1e-10,
+            1e-6,
         );
         let want = 20e5 + s * 20e5;
         assert!((col(&r, "pload")[3] - want).abs() < 1e-6, "u {u}");

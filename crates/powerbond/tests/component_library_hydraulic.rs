@@ -353,3 +353,69 @@ fn servovalve_coil_and_spool_orders_and_the_input_clamp() {
     let peak = col(&r, "y").into_iter().fold(0.0, f64::max);
     assert!(peak > 1.15, "no overshoot past 1: {peak}");
 }
+
+#[test]
+fn counterbalance_valve_holds_the_load_until_piloted_and_fills_it_freely() {
+    // The static law with ideal sources at load, valve and X (p_set 200 bar, k_pilot 3,
+    // dp_open 10 bar, check cracking 0.5 bar over 1 bar, both paths 10 mm^2):
+    // q = Cd A (x sroot(p_l - p_v) - x_c sroot(p_v - p_l)) sqrt(2/rho).
+    let (cd, a, rho, dl) = (0.61, 1e-5, 867.0f64, 1e4f64);
+    let sroot = |x: f64| x / (x * x + dl * dl).powf(0.25);
+    // (p_load, p_valve, p_X, x, x_c)
+    let cases = [
+        (150e5, 0.0, 0.0, 0.0, 0.0),    // holds: below p_set, no pilot
+        (150e5, 0.0, 20e5, 1.0, 0.0),   // piloted fully open: 150 + 3 * 20 - 200 = 10 bar
+        (150e5, 0.0, 18e5, 0.4, 0.0),   // piloted partly: 4 bar of 10
+        (205e5, 0.0, 0.0, 0.5, 0.0),    // as a relief valve: 5 bar above p_set
+        (10e5, 11e5, 0.0, 0.0, 0.5),    // free flow into the load through the check
+        (10e5, 10.2e5, 30e5, 0.0, 0.0), // below the check's cracking, pilot too weak
+    ];
+    for (pl, pv, px, x, xc) in cases {
+        let r = run(
+            &format!(
+                r#"
+[components]
+{FLUID}sl = {{ type = "pressure_source", P = "{pl} Pa" }}
+sv = {{ type = "pressure_source", P = "{pv} Pa" }}
+sx = {{ type = "pressure_source", P = "{px} Pa" }}
+cb = {{ type = "counterbalance_valve", A_max = "10 mm^2", p_set = "200 bar" }}
+[bonds]
+b1 = "sl.out -> cb.load"
+b2 = "cb.valve -> sv.out"
+b3 = "sx.out -> cb.X"
+[signals]
+dummy = {{ type = "integrator", input = "0" }}
+[outputs]
+q = "cb.q"
+x = "cb.x"
+xc = "cb.x_c"
+"#
+            ),
+            0.01,
+            0.01,
+        );
+        let k = cd * a * (2.0 / rho).sqrt();
+        let q = k * (x * sroot(pl - pv) - xc * sroot(pv - pl));
+        let (qs, xs, xcs) = (col(&r, "q")[0], col(&r, "x")[0], col(&r, "xc")[0]);
+        assert!(
+            (xs - x).abs() < 1e-12 && (xcs - xc).abs() < 1e-12,
+            "{pl} {pv} {px}: x {xs} x_c {xcs}"
+        );
+        assert!(
+            (qs - q).abs() <= 1e-12 * q.abs().max(1e-9),
+            "{pl} {pv} {px}: q {qs}, closed form {q}"
+        );
+    }
+}
+
+#[test]
+fn counterbalance_valve_rejects_a_non_positive_setting() {
+    let e = build_error(
+        r#"
+[components]
+fluid = { type = "fluid" }
+cb = { type = "counterbalance_valve", A_max = "10 mm^2", p_set = "0 bar" }
+"#,
+    );
+    assert!(e.contains("cb") && e.contains("p_set"), "{e}");
+}

@@ -2,6 +2,7 @@
 
 mod accumulator;
 mod actuators;
+mod counterbalance;
 mod cylinder;
 mod fluid;
 mod hose;
@@ -50,6 +51,7 @@ pub static ALL: &[&ComponentDef] = &[
     &valves::PRESSURE_REDUCING_VALVE,
     &valves::FLOW_CONTROL_VALVE,
     &valves::SHUTTLE_VALVE,
+    &counterbalance::COUNTERBALANCE_VALVE,
     &machines::PUMP,
     &machines::VARIABLE_PUMP,
     &machines::PC_PUMP,

@@ -17,7 +17,7 @@ use crate::units::Dimension as D;
 const H: Domain = Domain::Hydraulic;
 
 /// Declare the hydraulic ports (inner 0-junctions).
-fn ports(ex: &mut Expansion<'_>, names: &[&str]) {
+pub(super) fn ports(ex: &mut Expansion<'_>, names: &[&str]) {
     for n in names {
         ex.element(n, "0", &[("domain", "hydraulic".into())]);
         ex.port(n, n);
@@ -25,7 +25,7 @@ fn ports(ex: &mut Expansion<'_>, names: &[&str]) {
 }
 
 /// A metering path `from -> to` with the flow law `law` (of `e`, the drop); output `q_NAME`.
-fn path(ex: &mut Expansion<'_>, name: &str, from: &str, to: &str, law: &str) {
+pub(super) fn path(ex: &mut Expansion<'_>, name: &str, from: &str, to: &str, law: &str) {
     let (j, r) = (format!("J_{name}"), format!("R_{name}"));
     ex.element(&j, "1", &[("domain", "hydraulic".into())]);
     ex.element(&r, "MR", &[("flow", law.to_string())]);
@@ -37,7 +37,7 @@ fn path(ex: &mut Expansion<'_>, name: &str, from: &str, to: &str, law: &str) {
 }
 
 /// The orifice coefficient `Cd sqrt(2 / rho)` times an area expression, and `sroot(e)`.
-fn orifice(ex: &Expansion<'_>, area: &str) -> String {
+pub(super) fn orifice(ex: &Expansion<'_>, area: &str) -> String {
     format!(
         "{} * {area} * sqrt(2 / {}) * sroot(e, {})",
         ex.p("Cd"),
@@ -46,8 +46,8 @@ fn orifice(ex: &Expansion<'_>, area: &str) -> String {
     )
 }
 
-const CD: ParamDef = pd("Cd", "1", D::NONE, Some("0.61"), "discharge coefficient");
-const DP_LAM: ParamDef = pd(
+pub(super) const CD: ParamDef = pd("Cd", "1", D::NONE, Some("0.61"), "discharge coefficient");
+pub(super) const DP_LAM: ParamDef = pd(
     "dp_lam",
     "Pa",
     D::PRESSURE,
