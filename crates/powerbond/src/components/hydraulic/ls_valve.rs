@@ -96,7 +96,7 @@ continuous when the spool crosses the centre."#,
     inputs: &[sig("u", "1", "command -1..1 (required)")],
     outputs: &OUTPUTS,
     uses_fluid: true,
-    expand: expand,
+    expand,
 };
 
 fn expand(ex: &mut Expansion<'_>) -> Result<(), ModelError> {
