@@ -2,11 +2,14 @@
 
 mod accumulator;
 mod actuators;
+mod counterbalance;
 mod cylinder;
 mod fluid;
 mod hose;
 mod laminar;
 mod laminar_variable;
+mod ls_pump;
+mod ls_valve;
 mod machines;
 mod orifice;
 mod relief_valve;
@@ -43,13 +46,16 @@ pub static ALL: &[&ComponentDef] = &[
     &valves::VALVE_2_2,
     &valves::VALVE_3_2,
     &valves::VALVE_4_3,
+    &ls_valve::VALVE_4_3_LS,
     &valves::RELIEF_VALVE_POPPET,
     &valves::PRESSURE_REDUCING_VALVE,
     &valves::FLOW_CONTROL_VALVE,
     &valves::SHUTTLE_VALVE,
+    &counterbalance::COUNTERBALANCE_VALVE,
     &machines::PUMP,
     &machines::VARIABLE_PUMP,
     &machines::PC_PUMP,
+    &ls_pump::LS_PUMP,
     &machines::HYDRAULIC_MOTOR,
     &sensors::PRESSURE_SENSOR,
     &sensors::FLOW_SENSOR,
