@@ -96,7 +96,7 @@ pub struct SweepArgs {
     #[arg(long, value_name = "FRACTION", requires = "verify")]
     pub verify_threshold: Option<f64>,
     /// `parquet`: also write the table as Apache Parquet (sweep.parquet beside
-    /// sweep.csv; units in the file's metadata, docs/sweeps.md). `merge` reads the CSV.
+    /// sweep.csv; units in the file's metadata, docs/sweeps.md). `merge` reads either.
     #[arg(long, value_name = "csv|parquet", default_value = "csv", value_parser = ["csv", "parquet"])]
     pub table_format: String,
 }
@@ -104,10 +104,11 @@ pub struct SweepArgs {
 /// The arguments of `powerbond merge`.
 #[derive(clap::Args)]
 pub struct MergeArgs {
-    /// The shards' tables (sweep-shard-I-of-N.csv), in any order.
+    /// The shards' tables (sweep-shard-I-of-N.csv, or .parquet as `--table-format parquet`
+    /// writes them), in any order.
     #[arg(required = true)]
     pub tables: Vec<PathBuf>,
-    /// The merged table to write.
+    /// The merged table to write: Parquet when its name ends in `.parquet`, CSV otherwise.
     #[arg(long, short, default_value = "sweep.csv")]
     pub out: PathBuf,
     /// Write the merged table even when runs are missing (they are listed on standard
@@ -376,15 +377,27 @@ fn draw_plot(t: &Table, metric: &str, param: &str, dir: &Path) -> anyhow::Result
     Ok(vec![png.display().to_string(), svg.display().to_string()])
 }
 
+/// A table file named `*.parquet`.
+fn is_parquet(p: &Path) -> bool {
+    p.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"))
+}
+
 /// `powerbond merge`.
 pub fn merge(a: MergeArgs) -> Result<(), Failure> {
     let inputs: Vec<&Path> = a.tables.iter().map(PathBuf::as_path).collect();
     crate::output::refuse_input(&a.out, &inputs, "--out")?;
     let mut tables = Vec::new();
     for f in &a.tables {
-        let text = powerbond::io::read_text_bounded(f, powerbond::io::MAX_TABLE_BYTES)
-            .map_err(|e| bad_input(anyhow!("reading {e}")))?;
-        let t = Table::parse(&text, f).map_err(sweep_failure)?;
+        let t = if is_parquet(f) {
+            let file = std::fs::File::open(f)
+                .map_err(|e| bad_input(anyhow!("reading {}: {e}", f.display())))?;
+            powerbond::sweep::parquet::read_parquet(file, f).map_err(sweep_failure)?
+        } else {
+            let text = powerbond::io::read_text_bounded(f, powerbond::io::MAX_TABLE_BYTES)
+                .map_err(|e| bad_input(anyhow!("reading {e}")))?;
+            Table::parse(&text, f).map_err(sweep_failure)?
+        };
         tables.push((t, f.display().to_string()));
     }
     let m = powerbond::sweep::merge(&tables).map_err(sweep_failure)?;
@@ -411,8 +424,13 @@ pub fn merge(a: MergeArgs) -> Result<(), Failure> {
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    crate::output::save(&a.out, m.text.as_bytes())?;
     let merged = Table::parse(&m.text, &a.out).map_err(sweep_failure)?;
+    if is_parquet(&a.out) {
+        let bytes = powerbond::sweep::parquet::to_parquet(&merged).map_err(sweep_failure)?;
+        crate::output::save(&a.out, &bytes)?;
+    } else {
+        crate::output::save(&a.out, m.text.as_bytes())?;
+    }
     let mut written = vec![a.out.display().to_string()];
     let dir = a
         .out

@@ -443,6 +443,90 @@ fn simulate_draws_no_progress_bar_off_a_terminal() {
     assert!((last[1] - (-5.0f64).exp()).abs() < 1e-8, "{last:?}");
 }
 
+/// `merge` of Parquet shards: the merged Parquet file is the unsharded sweep's, byte for
+/// byte, and reads back (the parquet crate's reader, through the library) to the
+/// unsharded CSV table's cells; a CSV merge of the same shards' CSV tables agrees.
+#[test]
+fn parquet_shards_merged_give_the_unsharded_parquet_table() {
+    let dir = temp_dir("shards-parquet");
+    let spec = [
+        "sweep",
+        &example("sweeps/msd-damping.toml"),
+        "--vary",
+        "b=-2:16:4",
+        "--table-format",
+        "parquet",
+        "--no-plots",
+        "--quiet",
+    ]
+    .map(String::from);
+    let go = |extra: &[&str]| {
+        let mut a: Vec<&str> = spec.iter().map(String::as_str).collect();
+        a.extend_from_slice(extra);
+        run(&a)
+    };
+    let whole = dir.join("whole");
+    // b = -2 is a negative damping the build refuses: a failed run (exit code 3), with
+    // empty metric cells that become nulls
+    let o = go(&["--out", p(&whole)]);
+    assert_code(&o, 3, "unsharded sweep");
+    let parts = dir.join("parts");
+    for s in ["1/2", "2/2"] {
+        let o = go(&["--shard", s, "--jobs", "1", "--out", p(&parts)]);
+        assert!(
+            matches!(o.status.code(), Some(0 | 3)),
+            "{s}: {}",
+            stderr(&o)
+        );
+    }
+    let merged = dir.join("merged.parquet");
+    let o = run(&[
+        "merge",
+        p(&parts.join("sweep-shard-2-of-2.parquet")),
+        p(&parts.join("sweep-shard-1-of-2.parquet")),
+        "--out",
+        p(&merged),
+    ]);
+    assert_code(&o, 0, "merge of the Parquet shards");
+    let want = std::fs::read(whole.join("sweep.parquet")).expect("the unsharded Parquet");
+    assert!(
+        std::fs::read(&merged).expect("merged.parquet") == want,
+        "the merged Parquet is not the unsharded one"
+    );
+    let read = |f: &Path| {
+        powerbond::sweep::parquet::read_parquet(std::fs::File::open(f).expect("opens"), f)
+            .expect("reads back")
+    };
+    let csv_path = whole.join("sweep.csv");
+    let csv = std::fs::read_to_string(&csv_path).expect("sweep.csv");
+    let csv = powerbond::sweep::table::Table::parse(&csv, &csv_path).expect("the CSV table");
+    let back = read(&merged);
+    assert_eq!(back.header, csv.header);
+    assert_eq!(back.columns, csv.columns);
+    assert_eq!(back.rows, csv.rows, "every cell of every run");
+    assert_eq!(back.column_text("status")[0], "failed");
+    // the Parquet shards merge into CSV too, the same table as the CSV shards give
+    let merged_csv = dir.join("merged.csv");
+    let o = run(&[
+        "merge",
+        p(&parts.join("sweep-shard-1-of-2.parquet")),
+        p(&parts.join("sweep-shard-2-of-2.csv")),
+        "--out",
+        p(&merged_csv),
+    ]);
+    assert_code(&o, 0, "merge of a Parquet and a CSV shard into CSV");
+    assert_eq!(
+        std::fs::read_to_string(&merged_csv).expect("merged.csv"),
+        std::fs::read_to_string(&csv_path).expect("sweep.csv")
+    );
+    // a file that is not Parquet is refused with its name
+    let bad = dir.join("bad.parquet");
+    std::fs::write(&bad, "run,b\n").expect("written");
+    let o = run(&["merge", p(&bad), "--out", p(&dir.join("x.parquet"))]);
+    assert_code(&o, 2, "merge of a file that is not Parquet");
+    assert!(stderr(&o).contains("bad.parquet"), "{}", stderr(&o));
+}
+
 #[test]
 fn table_format_parquet_writes_the_csv_table_as_parquet() {
     let dir = temp_dir("msd-parquet");

@@ -324,6 +324,11 @@ pub fn simulate_streaming(
     progress: Option<&dyn Fn(Progress)>,
     sink: &mut dyn RowSink,
 ) -> Streamed {
+    // the rows to come, for the output and monitor tapes' tiered native code
+    let span = (opts.t_end - opts.t0) / opts.dt_out;
+    if span.is_finite() && span >= 0.0 {
+        sys.expect_output_rows((span as usize).saturating_add(1));
+    }
     let mut rows = Rows {
         sys,
         out: vec![0.0; sys.output_names().len()],
@@ -372,11 +377,13 @@ pub fn simulate_streaming(
 
 /// Outputs and the error of a finished solve.
 fn finish(sys: &System, sol: crate::solve::Solution, opts: &SolverOptions) -> SimResult {
+    sys.expect_output_rows(sol.t.len());
+    let n_out = sys.output_names().len();
     let mut rows = Vec::with_capacity(sol.t.len());
-    let mut out = vec![0.0; sys.output_names().len()];
     for (t, x) in sol.t.iter().zip(&sol.x) {
-        sys.outputs(*t, x, &mut out);
-        rows.push(out.clone());
+        let mut row = vec![0.0; n_out];
+        sys.outputs(*t, x, &mut row);
+        rows.push(row);
     }
     let warnings = monitor::evaluate(sys, &sol.t, &sol.x, &rows, opts);
     let n = sol.t.len();

@@ -3,7 +3,7 @@
 //! negative damping the build refuses) written as Parquet and read back with the parquet
 //! crate's reader, and with pandas and pyarrow when `target/pyenv` has them: every cell is
 //! the CSV table's (numbers bit for bit, empty cells as nulls), the units are in the
-//! file's metadata.
+//! file's metadata and (for pyarrow) on each field.
 
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use parquet::record::Field;
@@ -110,8 +110,13 @@ for col in p.columns:
             assert b == "", (col, b)
         else:
             assert str(a) == str(b), (col, a, b)
-m = pq.read_schema(sys.argv[1]).metadata
-assert m[b"unit:b"] == b"kg/s"
+s = pq.read_schema(sys.argv[1])
+assert s.metadata[b"unit:b"] == b"kg/s"
+# the units on the fields themselves (Arrow field metadata, from ARROW:schema)
+assert s.field("b").metadata == {b"unit": b"kg/s"}, s.field("b").metadata
+assert s.field("overshoot_percent(x)").metadata == {b"unit": b"%"}
+assert not s.field("status").metadata
+assert str(s.field("run").type) == "int64" and str(s.field("b").type) == "double"
 print("pandas ok")
 "##;
     let o = std::process::Command::new(&py)

@@ -35,6 +35,8 @@ use crate::causality::{self, CausalBond, CausalNode, EffortSetter, NodeKind, RPr
 use crate::expr::{Pool, Var, E};
 use crate::graph::{ElementKind, Model, RLaw, StorageLaw, SymId, SymbolKind};
 
+pub use system::DEFAULT_NATIVE_AFTER;
+
 /// Options of [`compile`].
 #[derive(Clone, Debug, Default)]
 pub struct CompileOptions {
@@ -49,6 +51,12 @@ pub struct CompileOptions {
     /// faster to evaluate and costs a few milliseconds to generate. Also set by the
     /// environment variable `POWERBOND_INTERPRET=1`.
     pub interpret: bool,
+    /// Tiered evaluation: after how many evaluations each tape compiles itself to native
+    /// code. `None`: the measured default ([`DEFAULT_NATIVE_AFTER`]), or the environment
+    /// variable `POWERBOND_NATIVE_AFTER=N` when set; `Some(0)`: every tape with the model;
+    /// `Some(usize::MAX)`: never (as `interpret`). The results are the same whatever the
+    /// threshold.
+    pub native_after: Option<usize>,
     /// Stop with [`CompileError::WallClockLimit`] once this wall-clock deadline has
     /// passed (the CLI's `--wall-clock-limit`, which counts compilation too); checked
     /// between the stages and inside the long loops. `None`: no limit.

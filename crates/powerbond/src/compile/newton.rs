@@ -40,15 +40,16 @@ pub(crate) struct LoopSolver {
 pub(crate) struct NoConvergence;
 
 impl LoopSolver {
-    /// Native code for the loop tapes (see [`crate::expr::tape::Tape::compile_native`]).
-    pub fn compile_native(&mut self) {
+    /// Native code for the loop tapes once each has been evaluated `after` times (0:
+    /// now; see [`crate::expr::tape::Tape::compile_native_after`]).
+    pub fn compile_native_after(&mut self, after: usize) {
         for t in [
             &mut self.res,
             &mut self.res_z,
             &mut self.res_x,
             &mut self.rhs_z,
         ] {
-            t.compile_native();
+            t.compile_native_after(after);
         }
     }
 

@@ -97,7 +97,14 @@ fn isa() -> Option<&'static OwnedTargetIsa> {
     static ISA: OnceLock<Option<OwnedTargetIsa>> = OnceLock::new();
     ISA.get_or_init(|| {
         let mut flags = settings::builder();
-        flags.set("opt_level", "speed").ok()?;
+        // Compile fast rather than optimise: the tape is already free of common
+        // subexpressions and constant folding, so Cranelift's optimiser (`speed`: e-graph
+        // rewrites) and its backtracking register allocator cost 5.1 M of the 8.1 M
+        // instructions that the shaker's rhs and roots tapes took to compile and saved
+        // 0.5 M in the solve (docs/performance.md, "Tiered evaluation"). Neither changes
+        // a result: no rewrite reorders floating-point operations.
+        flags.set("opt_level", "none").ok()?;
+        flags.set("regalloc_algorithm", "single_pass").ok()?;
         flags.set("is_pic", "false").ok()?;
         // the IR is generated here, from a checked tape: verifying it again costs a third
         // of the compile time

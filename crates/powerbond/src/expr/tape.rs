@@ -221,11 +221,33 @@ impl Tape {
         }
     }
 
-    /// Compile to native code once the tape has been evaluated `evals` times (tiered:
-    /// a tape evaluated only at the output instants or for a few Jacobians is cheaper to
-    /// interpret than to compile, one that runs in every step is not).
+    /// Compile to native code once the tape has been evaluated `evals` times, `0`: now
+    /// (tiered: a tape evaluated only at the output instants or for a few Jacobians is
+    /// cheaper to interpret than to compile, one that runs in every step is not). The
+    /// results are the same before and after.
     pub fn compile_native_after(&mut self, evals: usize) {
-        self.native_after = Some(evals);
+        if evals == 0 {
+            self.native_after = None;
+            self.compile_native();
+        } else {
+            self.native_after = Some(evals);
+        }
+    }
+
+    /// The caller is about to evaluate the tape `evals` more times (the output tape
+    /// before the rows of a finished run): compile now when that reaches the tiered
+    /// threshold set by [`Tape::compile_native_after`], rather than interpreting up to
+    /// the threshold first. Nothing when no threshold is pending.
+    pub fn expect_evals(&mut self, evals: usize) {
+        #[cfg(feature = "jit")]
+        if let Some(after) = self.native_after {
+            if self.evals.saturating_add(evals) >= after {
+                self.native_after = None;
+                self.compile_native();
+            }
+        }
+        #[cfg(not(feature = "jit"))]
+        let _ = evals;
     }
 
     /// Whether [`Tape::eval`] runs native code.

@@ -77,6 +77,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod arrow_schema;
 pub mod cluster;
 mod columns;
 pub mod parquet;

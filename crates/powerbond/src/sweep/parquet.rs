@@ -9,9 +9,12 @@
 //! metadata: `unit:COLUMN` = the SI unit of each varied parameter ("-" when
 //! dimensionless) and of each metric whose unit is known, beside `powerbond:header`
 //! (the CSV table's `#` lines: the sweep id, the experiment, the `--vary` specs, the
-//! seed, the shard). One row group, no compression (the `parquet` dependency is built
+//! seed, the shard), and on each field as Arrow field metadata `unit` (in the
+//! `ARROW:schema` entry that Arrow readers take the schema from, see
+//! [`super::arrow_schema`]): `pq.read_schema(f).field("M_L").metadata[b"unit"]`. One row group, no compression (the `parquet` dependency is built
 //! without codecs).
 
+use super::arrow_schema::{base64, schema_message, ArrowField, ArrowType};
 use super::table::Table;
 use super::SweepError;
 use parquet::basic::{LogicalType, Repetition, Type as Physical};
@@ -91,15 +94,44 @@ pub fn to_parquet(t: &Table) -> Result<Vec<u8>, SweepError> {
         "powerbond:header".to_string(),
         t.header.concat(),
     )];
+    let mut units: Vec<Option<String>> = vec![None; t.columns.len()];
     for p in &params {
-        kv.push(KeyValue::new(format!("unit:{p}"), t.unit(p)));
+        let u = t.unit(p);
+        if let Some(k) = t.columns.iter().position(|c| c == p) {
+            units[k] = Some(u.clone());
+        }
+        kv.push(KeyValue::new(format!("unit:{p}"), u));
     }
     for m in t.metrics() {
         let u = t.metric_unit(&m);
         if !u.is_empty() {
+            if let Some(k) = t.columns.iter().position(|c| *c == m) {
+                units[k] = Some(u.clone());
+            }
             kv.push(KeyValue::new(format!("unit:{m}"), u));
         }
     }
+    // the same units on the fields themselves, for Arrow readers (pandas, polars)
+    let arrow_fields: Vec<ArrowField<'_>> = t
+        .columns
+        .iter()
+        .zip(&kinds)
+        .zip(&units)
+        .map(|((c, k), u)| ArrowField {
+            name: c,
+            ty: match k {
+                Kind::Index => ArrowType::Int64,
+                Kind::Number => ArrowType::Float64,
+                Kind::Text => ArrowType::Utf8,
+            },
+            nullable: *k != Kind::Index,
+            unit: u.as_deref(),
+        })
+        .collect();
+    kv.push(KeyValue::new(
+        "ARROW:schema".to_string(),
+        base64(&schema_message(&arrow_fields)),
+    ));
     let props = Arc::new(
         WriterProperties::builder()
             .set_key_value_metadata(Some(kv))
@@ -152,6 +184,67 @@ pub fn to_parquet(t: &Table) -> Result<Vec<u8>, SweepError> {
     }
     rg.close().map_err(pq_err)?;
     w.into_inner().map_err(pq_err)
+}
+
+/// Read back a sweep table written by [`to_parquet`] (a shard's `sweep-shard-I-of-N.parquet`
+/// for `powerbond merge`): the `#` header lines from the file's `powerbond:header`
+/// metadata, the columns from its schema, each row as the CSV line the sweep wrote
+/// (numbers as Rust's `Display` writes them, the shortest form that reads back to the
+/// same bits, as the sweep's CSV cells are; nulls as empty cells), checked as
+/// [`Table::parse`] checks a CSV table. `name` names the
+/// file in messages.
+pub fn read_parquet(file: std::fs::File, name: &std::path::Path) -> Result<Table, SweepError> {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let place = name.display();
+    let bad = |e: parquet::errors::ParquetError| {
+        SweepError::invalid(format!("{place}: not a Parquet sweep table: {e}"))
+    };
+    let r = SerializedFileReader::new(file).map_err(bad)?;
+    let md = r.metadata().file_metadata();
+    let header = md
+        .key_value_metadata()
+        .and_then(|kv| kv.iter().find(|e| e.key == "powerbond:header"))
+        .and_then(|e| e.value.clone())
+        .ok_or_else(|| {
+            SweepError::invalid(format!(
+                "{place}: no 'powerbond:header' metadata: not a sweep table written by powerbond"
+            ))
+        })?;
+    let columns: Vec<String> = md
+        .schema_descr()
+        .columns()
+        .iter()
+        .map(|c| c.name().to_string())
+        .collect();
+    let mut text = header;
+    if !text.is_empty() && !text.ends_with('\n') {
+        text.push('\n');
+    }
+    let line = |cells: &[String]| cells.join(",");
+    let names: Vec<String> = columns.iter().map(|c| super::table::field(c)).collect();
+    text.push_str(&line(&names));
+    text.push('\n');
+    for row in r.get_row_iter(None).map_err(bad)? {
+        let row = row.map_err(bad)?;
+        let mut cells = Vec::with_capacity(columns.len());
+        for (_, f) in row.get_column_iter() {
+            cells.push(match f {
+                Field::Null => String::new(),
+                Field::Long(i) => i.to_string(),
+                Field::Double(x) => format!("{x}"),
+                Field::Str(s) => super::table::field(s),
+                other => {
+                    return Err(SweepError::invalid(format!(
+                        "{place}: a cell of an unexpected type ({other:?}): not a sweep table written by powerbond"
+                    )))
+                }
+            });
+        }
+        text.push_str(&line(&cells));
+        text.push('\n');
+    }
+    Table::parse(&text, name)
 }
 
 #[cfg(test)]

@@ -367,8 +367,8 @@ pub(crate) fn build(
                 monitors: monitor_tape,
                 loops: loop_solver,
             };
-            if !opts.interpret && std::env::var_os("POWERBOND_INTERPRET").is_none_or(|v| v == "0") {
-                t.compile_native();
+            if let Some(after) = native_after(opts) {
+                t.compile_native_after(after);
             }
             t
         }),
@@ -398,4 +398,21 @@ pub(crate) fn build(
         });
     }
     Ok(sys)
+}
+
+/// After how many evaluations the tapes compile to native code; `None`: never
+/// ([`CompileOptions::interpret`], `POWERBOND_INTERPRET=1`, or a threshold of
+/// `usize::MAX`).
+fn native_after(opts: &CompileOptions) -> Option<usize> {
+    let env_interpret = std::env::var_os("POWERBOND_INTERPRET").is_some_and(|v| v != "0");
+    if opts.interpret || env_interpret {
+        return None;
+    }
+    let after = opts.native_after.unwrap_or_else(|| {
+        std::env::var("POWERBOND_NATIVE_AFTER")
+            .ok()
+            .and_then(|v| v.trim().parse().ok())
+            .unwrap_or(super::DEFAULT_NATIVE_AFTER)
+    });
+    (after != usize::MAX).then_some(after)
 }

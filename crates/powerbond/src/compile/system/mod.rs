@@ -75,9 +75,11 @@ pub struct EnergyColumns {
     pub residual: usize,
 }
 
-/// Evaluations after which the Jacobian, output and monitor tapes compile themselves to
-/// native code (about twice the break-even point measured on the shaker's tapes).
-const NATIVE_AFTER: usize = 2000;
+/// Tiered evaluation: the evaluations after which a tape compiles itself to native code,
+/// by default ([`super::CompileOptions::native_after`]). Generating code costs about as
+/// many machine instructions as this many interpreted evaluations save (docs/performance.md,
+/// "Tiered evaluation"), so a run never pays more than about twice the cheaper of the two.
+pub const DEFAULT_NATIVE_AFTER: usize = 750;
 
 struct Tapes {
     rhs: Tape,
@@ -93,18 +95,20 @@ struct Tapes {
 }
 
 impl Tapes {
-    /// Native code for the tapes evaluated in every step (right-hand side, switching
-    /// functions, nonlinear loops) now, and for the others (Jacobian, outputs, monitors)
-    /// once they have been evaluated [`NATIVE_AFTER`] times: generating code costs about
-    /// as much as 1,000 interpreted evaluations.
-    fn compile_native(&mut self) {
-        self.rhs.compile_native();
-        self.roots.compile_native();
-        if let Some(l) = self.loops.as_mut() {
-            l.compile_native();
+    /// Native code for every tape once it has been evaluated `after` times (0: now):
+    /// a short run stays interpreted, a long one pays the code generation once.
+    fn compile_native_after(&mut self, after: usize) {
+        for t in [
+            &mut self.rhs,
+            &mut self.roots,
+            &mut self.jac,
+            &mut self.out,
+            &mut self.monitors,
+        ] {
+            t.compile_native_after(after);
         }
-        for t in [&mut self.jac, &mut self.out, &mut self.monitors] {
-            t.compile_native_after(NATIVE_AFTER);
+        if let Some(l) = self.loops.as_mut() {
+            l.compile_native_after(after);
         }
     }
 
@@ -573,6 +577,16 @@ impl System {
                 *r -= self.stored_energy0;
             }
         }
+    }
+
+    /// The caller is about to evaluate the outputs and monitors at `rows` output instants
+    /// (a finished run's rows): their tapes compile to native code now when that many
+    /// evaluations reach the tiered threshold ([`super::CompileOptions::native_after`]),
+    /// instead of after interpreting the first rows. The results are the same.
+    pub fn expect_output_rows(&self, rows: usize) {
+        let mut tp = self.tapes.borrow_mut();
+        tp.out.expect_evals(rows);
+        tp.monitors.expect_evals(rows);
     }
 
     /// The guard rails of this system (see [`crate::monitor`]).
