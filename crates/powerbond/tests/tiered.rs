@@ -36,8 +36,11 @@ fn run(model: &powerbond::graph::Model, native_after: usize) -> (System, SimResu
     (sys, r)
 }
 
+/// A result's times, output rows and states as bits, and its step counts.
+type Bits = (Vec<u64>, Vec<Vec<u64>>, Vec<Vec<u64>>, String);
+
 /// Every number of a result as bits: times, output rows, states, and the step counts.
-fn bits(r: &SimResult) -> (Vec<u64>, Vec<Vec<u64>>, Vec<Vec<u64>>, String) {
+fn bits(r: &SimResult) -> Bits {
     let b = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     (
         b(&r.t),

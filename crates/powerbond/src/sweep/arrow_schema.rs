@@ -138,10 +138,17 @@ fn key_value(b: &mut Builder, key: &str, value: &str) -> usize {
     b.table(&[(0, Slot::Offset(k)), (1, Slot::Offset(v))])
 }
 
-/// The Arrow IPC message of the schema with `fields` (the flatbuffer with its
-/// continuation marker and length), before base64.
-pub(crate) fn schema_message(fields: &[ArrowField<'_>]) -> Vec<u8> {
+/// The Arrow IPC message of the schema with `fields` and the schema-level key-value
+/// `metadata` (the flatbuffer with its continuation marker and length), before base64.
+/// Arrow readers take the schema's metadata from here rather than from the Parquet
+/// file's key-value metadata once this entry is present, so it repeats those pairs.
+pub(crate) fn schema_message(fields: &[ArrowField<'_>], metadata: &[(&str, &str)]) -> Vec<u8> {
     let mut b = Builder { d: Vec::new() };
+    let kvs: Vec<usize> = metadata
+        .iter()
+        .map(|(k, v)| key_value(&mut b, k, v))
+        .collect();
+    let schema_meta = b.vector(&kvs);
     let mut offsets = Vec::with_capacity(fields.len());
     for f in fields {
         let meta = f.unit.map(|u| {
@@ -170,7 +177,11 @@ pub(crate) fn schema_message(fields: &[ArrowField<'_>]) -> Vec<u8> {
     }
     let fields_vec = b.vector(&offsets);
     // Schema: endianness Little (0), fields
-    let schema = b.table(&[(0, Slot::I16(0)), (1, Slot::Offset(fields_vec))]);
+    let schema = b.table(&[
+        (0, Slot::I16(0)),
+        (1, Slot::Offset(fields_vec)),
+        (2, Slot::Offset(schema_meta)),
+    ]);
     // Message: version V5 (4), header type Schema (1), header, body length 0
     let message = b.table(&[
         (0, Slot::I16(4)),
@@ -293,7 +304,10 @@ mod tests {
                 unit: Some("m"),
             },
         ];
-        let m = schema_message(&fields);
+        let m = schema_message(
+            &fields,
+            &[("unit:M_L", "kg"), ("powerbond:header", "# x\n")],
+        );
         assert_eq!(&m[..4], &[0xff; 4]);
         let len = u32::from_le_bytes(m[4..8].try_into().unwrap()) as usize;
         assert_eq!(len, m.len() - 8);
@@ -305,6 +319,17 @@ mod tests {
         let schema = r.deref(r.field(msg, 2).unwrap());
         let fs = r.vector(r.field(schema, 1).unwrap());
         assert_eq!(fs.len(), fields.len());
+        let meta: Vec<(&str, &str)> = r
+            .vector(r.field(schema, 2).unwrap())
+            .iter()
+            .map(|kv| {
+                (
+                    r.string(r.field(*kv, 0).unwrap()),
+                    r.string(r.field(*kv, 1).unwrap()),
+                )
+            })
+            .collect();
+        assert_eq!(meta, [("unit:M_L", "kg"), ("powerbond:header", "# x\n")]);
         for (f, want) in fs.iter().zip(&fields) {
             assert_eq!(r.string(r.field(*f, 0).unwrap()), want.name);
             assert_eq!(r.0[r.field(*f, 1).unwrap()] != 0, want.nullable);

@@ -128,10 +128,12 @@ pub fn to_parquet(t: &Table) -> Result<Vec<u8>, SweepError> {
             unit: u.as_deref(),
         })
         .collect();
-    kv.push(KeyValue::new(
-        "ARROW:schema".to_string(),
-        base64(&schema_message(&arrow_fields)),
-    ));
+    let pairs: Vec<(&str, &str)> = kv
+        .iter()
+        .map(|e| (e.key.as_str(), e.value.as_deref().unwrap_or("")))
+        .collect();
+    let arrow = base64(&schema_message(&arrow_fields, &pairs));
+    kv.push(KeyValue::new("ARROW:schema".to_string(), arrow));
     let props = Arc::new(
         WriterProperties::builder()
             .set_key_value_metadata(Some(kv))
