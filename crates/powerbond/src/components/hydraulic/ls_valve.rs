@@ -1,6 +1,6 @@
 //! `valve_4_3_ls`: the 4/3 proportional valve of `valve_4_3` with a load-sensing port.
 
-use super::valves::{expand_43, OUTPUTS_43, PARAMS_43};
+use super::valve_4_3::{expand_43, OUTPUTS_43, PARAMS_43};
 use crate::components::parts::{check_signs, pd, port, sig};
 use crate::components::{ComponentDef, Expansion, ParamDef, SignalDef};
 use crate::graph::Domain;

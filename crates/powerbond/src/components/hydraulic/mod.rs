@@ -17,6 +17,7 @@ mod relief_valve_lag;
 mod sensors;
 mod servovalve;
 mod sources;
+mod valve_4_3;
 mod valves;
 
 pub(crate) use cylinder::{check, literal};
@@ -45,7 +46,7 @@ pub static ALL: &[&ComponentDef] = &[
     &valves::PILOT_CHECK_VALVE,
     &valves::VALVE_2_2,
     &valves::VALVE_3_2,
-    &valves::VALVE_4_3,
+    &valve_4_3::VALVE_4_3,
     &ls_valve::VALVE_4_3_LS,
     &valves::RELIEF_VALVE_POPPET,
     &valves::PRESSURE_REDUCING_VALVE,
