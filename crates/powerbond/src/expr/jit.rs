@@ -97,14 +97,12 @@ fn isa() -> Option<&'static OwnedTargetIsa> {
     static ISA: OnceLock<Option<OwnedTargetIsa>> = OnceLock::new();
     ISA.get_or_init(|| {
         let mut flags = settings::builder();
-        // Compile fast rather than optimise: the tape is already free of common
-        // subexpressions and constant folding, so Cranelift's optimiser (`speed`: e-graph
-        // rewrites) and its backtracking register allocator cost 5.1 M of the 8.1 M
-        // instructions that the shaker's rhs and roots tapes took to compile and saved
-        // 0.5 M in the solve (docs/performance.md, "Tiered evaluation"). Neither changes
-        // a result: no rewrite reorders floating-point operations.
-        flags.set("opt_level", "none").ok()?;
-        flags.set("regalloc_algorithm", "single_pass").ok()?;
+        // `speed` and the default (backtracking) register allocator. `none` with the
+        // single-pass allocator compiled the shaker's tapes in 4.4 M instead of 8.1 M
+        // instructions but made the code slower: the solve of a 1,000-segment hose line
+        // grew by 20 % (docs/performance.md, "Tiered evaluation"). Tiered evaluation
+        // (tape.rs) keeps short runs from paying for the optimiser instead.
+        flags.set("opt_level", "speed").ok()?;
         flags.set("is_pic", "false").ok()?;
         // the IR is generated here, from a checked tape: verifying it again costs a third
         // of the compile time

@@ -75,11 +75,18 @@ pub struct EnergyColumns {
     pub residual: usize,
 }
 
-/// Tiered evaluation: the evaluations after which a tape compiles itself to native code,
-/// by default ([`super::CompileOptions::native_after`]). Generating code costs about as
-/// many machine instructions as this many interpreted evaluations save (docs/performance.md,
-/// "Tiered evaluation"), so a run never pays more than about twice the cheaper of the two.
-pub const DEFAULT_NATIVE_AFTER: usize = 750;
+/// Tiered evaluation: the evaluations after which the right-hand side, root and loop
+/// tapes compile themselves to native code, by default
+/// ([`super::CompileOptions::native_after`]). Measured with callgrind (Cranelift `speed`):
+/// 100 gave 38.96 M instructions for `powerbond run` of the shaker step scenario
+/// (39.33 M compiling at once, 39.66 M at 750) and 2,047 M for 20 ms of a 1,000-segment
+/// hose line (2,043 M at once, 2,173 M at 750; docs/performance.md, "Tiered evaluation").
+pub const DEFAULT_NATIVE_AFTER: usize = 100;
+
+/// The least threshold of the Jacobian, output and monitor tapes (the value main used
+/// before tiered evaluation: with Cranelift's optimiser on, compiling them for a run of
+/// 1,000 rows cost more than it saved).
+const LATE_NATIVE_AFTER: usize = 2000;
 
 struct Tapes {
     rhs: Tape,
@@ -97,15 +104,20 @@ struct Tapes {
 impl Tapes {
     /// Native code for every tape once it has been evaluated `after` times (0: now):
     /// a short run stays interpreted, a long one pays the code generation once.
+    /// The Jacobian, output and monitor tapes wait for at least [`LATE_NATIVE_AFTER`]
+    /// evaluations unless `after` is 0: they are evaluated far less often than the
+    /// right-hand side and cost as much to compile.
     fn compile_native_after(&mut self, after: usize) {
-        for t in [
-            &mut self.rhs,
-            &mut self.roots,
-            &mut self.jac,
-            &mut self.out,
-            &mut self.monitors,
-        ] {
+        for t in [&mut self.rhs, &mut self.roots] {
             t.compile_native_after(after);
+        }
+        let late = if after == 0 {
+            0
+        } else {
+            after.max(LATE_NATIVE_AFTER)
+        };
+        for t in [&mut self.jac, &mut self.out, &mut self.monitors] {
+            t.compile_native_after(late);
         }
         if let Some(l) = self.loops.as_mut() {
             l.compile_native_after(after);
