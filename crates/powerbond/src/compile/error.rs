@@ -17,8 +17,10 @@ pub enum CompileError {
         /// The declaration of the first element (or bond) the error names.
         loc: Loc,
     },
-    /// A storage element in derivative causality whose law is not linear.
-    #[error("element '{element}' ends in derivative causality, but its law is not linear with a constant parameter, so it cannot be eliminated; {hint}")]
+    /// A storage element in derivative causality that cannot be eliminated (a modulated
+    /// linear parameter, a law of more than its own stored quantity, a port of a storage
+    /// field); `hint` says why.
+    #[error("element '{element}' ends in derivative causality and cannot be eliminated: {hint}")]
     DerivativeNonlinear {
         /// Element name.
         element: String,
@@ -260,6 +262,14 @@ pub(crate) fn decl_loc<S: AsRef<str>>(model: &Model, names: &[S]) -> Loc {
         if let Some(s) = model.signals.iter().find(|s| s.block == name) {
             if s.loc.line > 0 {
                 return s.loc.clone();
+            }
+        }
+        // a port of a storage field (`X.p2`)
+        if let Some((el, _)) = name.rsplit_once('.') {
+            if let Some(e) = model.elements.iter().find(|x| x.name == el) {
+                if e.kind.field().is_some() && e.loc.line > 0 {
+                    return e.loc.clone();
+                }
             }
         }
     }

@@ -11,7 +11,9 @@
 //! combined parameter (m1 + m2, J1 + r^2 J2, C1 + C2, L + K^2 C).
 
 mod deadline;
+mod derivative;
 mod error;
+mod fields;
 mod monitor;
 mod newton;
 pub mod output_units;
@@ -60,16 +62,19 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
     let mut pool = model.pool.clone();
     let param_values: Vec<f64> = model.params.iter().map(|p| p.value).collect();
     // ---- causality
-    let nodes: Vec<CausalNode> = model
+    let mut nodes: Vec<CausalNode> = model
         .elements
         .iter()
         .map(|e| CausalNode {
-            name: e.name.clone(),
+            name: match e.kind.field() {
+                Some(_) => format!("{}.p1", e.name),
+                None => e.name.clone(),
+            },
             kind: match &e.kind {
                 ElementKind::Se(_) => NodeKind::Se,
                 ElementKind::Sf(_) => NodeKind::Sf,
-                ElementKind::C(_) => NodeKind::C,
-                ElementKind::I(_) => NodeKind::I,
+                ElementKind::C(_) | ElementKind::CField(_) => NodeKind::C,
+                ElementKind::I(_) | ElementKind::IField(_) => NodeKind::I,
                 ElementKind::R(_) => NodeKind::R,
                 ElementKind::TF(_) => NodeKind::TF,
                 ElementKind::GY(_) => NodeKind::GY,
@@ -86,21 +91,25 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
             },
         })
         .collect();
+    // Port k > 1 of a storage field is a causal node of its own, a one-port C or I: each
+    // port's causality is chosen like a one-port storage's (port 1 is the element's node).
+    let ports = fields::port_nodes(model, &mut nodes);
     let bonds: Vec<CausalBond> = model
         .bonds
         .iter()
         .map(|b| CausalBond {
             name: b.name.clone(),
-            from: b.from,
-            to: b.to,
+            from: ports.node(b.from, b.from_port),
+            to: ports.node(b.to, b.to_port),
         })
         .collect();
     let deadline = opts.deadline.as_ref();
     deadline::tick(deadline, 0, 1, "assigning causality")?;
-    let caus = causality::assign(&nodes, &bonds).map_err(|error| CompileError::Causality {
+    let mut caus = causality::assign(&nodes, &bonds).map_err(|error| CompileError::Causality {
         loc: decl_loc(model, &causality_names(&error)),
         error: Box::new(error),
     })?;
+    fields::fold_port_nodes(model, &ports, &mut caus)?;
     // Does element `el` set the effort of bond `b`?
     let sets_effort = |b: usize, el: usize| -> bool {
         let bond = &model.bonds[b];
@@ -224,22 +233,6 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                         nominal_of: Some((out_sym, co)),
                     });
                 } else {
-                    // Derivative causality: only linear storage with a parameter-only value.
-                    let StorageLaw::Linear(p) = law else {
-                        return Err(CompileError::DerivativeNonlinear {
-                            element: e.name.clone(),
-                            hint: "give it a linear law (C or I) or add a compliance/inertia that takes the integral causality".into(),
-                            loc: decl_loc(model, &[&e.name]),
-                        });
-                    };
-                    if pool.depends_on(*p, |v| !matches!(v, Var::Param(_))) {
-                        return Err(CompileError::DerivativeNonlinear {
-                            element: e.name.clone(),
-                            hint: "its parameter is modulated (depends on signals or states)"
-                                .into(),
-                            loc: decl_loc(model, &[&e.name]),
-                        });
-                    }
                     // C: receives effort e_b, outputs f_local = C de/dt -> unknown f_b.
                     // I: receives f_local, outputs e_b = I df_local/dt -> unknown e_b.
                     let (unknown, input) = if is_c {
@@ -247,16 +240,25 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
                     } else {
                         (bond.e, f_local)
                     };
-                    let q = pool.mul(*p, input);
-                    defs[stored as usize] = Some(q);
-                    deriv_unknowns.push(DerivUnknown {
-                        sym: unknown,
-                        input,
-                        param: *p,
-                        out_sign: if is_c { s } else { 1.0 },
-                        element: el,
-                    });
+                    let du = derivative::storage(
+                        model,
+                        &mut pool,
+                        &mut defs,
+                        derivative::Eliminated {
+                            el,
+                            law,
+                            stored,
+                            unknown,
+                            input,
+                            out_sign: if is_c { s } else { 1.0 },
+                        },
+                    )?;
+                    deriv_unknowns.push(du);
                 }
+            }
+            ElementKind::CField(f) | ElementKind::IField(f) => {
+                let is_c = matches!(e.kind, ElementKind::CField(_));
+                fields::field_laws(model, &mut pool, el, f, is_c, bl, &mut defs, &mut states)?;
             }
             ElementKind::R(law) => {
                 let (b, _) = bl[0];
@@ -424,7 +426,14 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<System, CompileEr
         let own = bl
             .iter()
             .flat_map(|&(b, _)| [model.bonds[b].e, model.bonds[b].f])
-            .chain(e.stored);
+            .chain(e.stored)
+            .chain(
+                e.kind
+                    .field()
+                    .map_or(&[][..], |f| &f.stored[..])
+                    .iter()
+                    .copied(),
+            );
         for k in own {
             if defs[k as usize].is_some() && owner[k as usize].is_none() {
                 owner[k as usize] = Some(el);
@@ -729,7 +738,8 @@ pub(crate) struct DerivUnknown {
     pub sym: SymId,
     /// What the element receives (C: effort; I: local flow), in symbols.
     pub input: E,
-    /// Its parameter (C or I).
+    /// Its parameter (C or I), in symbols: the incremental capacitance dq/de (inertance
+    /// dp/df) of a nonlinear law, a function of the element's stored quantity.
     pub param: E,
     /// sym = out_sign * param * d(input)/dt.
     pub out_sign: f64,

@@ -337,7 +337,10 @@ impl<'a> Infer<'a> {
         let v = match m.symbols.get(s as usize).map(|x| x.kind) {
             Some(SymbolKind::Effort(b)) => bond_dim(m, b, 0),
             Some(SymbolKind::Flow(b)) => bond_dim(m, b, 1),
-            Some(SymbolKind::Stored(el)) => stored_dim(m, el),
+            Some(SymbolKind::Stored(el)) => match m.elements.get(el).and_then(|e| e.kind.field()) {
+                Some(f) => field_stored_dim(m, el, f.stored.iter().position(|&x| x == s)),
+                None => stored_dim(m, el),
+            },
             Some(SymbolKind::Signal(_)) | Some(SymbolKind::BlockState(_)) => {
                 if let Some(sig) = m.signals.iter().find(|q| q.sym == s) {
                     self.expr(sig.def)
@@ -368,7 +371,7 @@ fn bond_dim(m: &Model, b: usize, k: usize) -> Inf {
     let Some(el) = m.elements.get(bond.from) else {
         return Inf::Unknown;
     };
-    let port = if el.domains.len() == 2 {
+    let port = if el.domains.len() >= 2 {
         bond.from_port
     } else {
         0
@@ -404,6 +407,20 @@ fn stored_dim(m: &Model, el: usize) -> Inf {
         ElementKind::I(StorageLaw::CoenergyState(_)) => Inf::Dim(dims[1]),
         ElementKind::C(_) => Inf::Dim(dims[2]),
         ElementKind::I(_) => Inf::Dim(dims[3]),
+        _ => Inf::Unknown,
+    }
+}
+
+/// Dimension of stored quantity `port` of field `el` (C-field: a displacement, I-field:
+/// a momentum of that port's domain).
+fn field_stored_dim(m: &Model, el: usize, port: Option<usize>) -> Inf {
+    let e = &m.elements[el];
+    let dims = port
+        .and_then(|k| e.domains.get(k).copied().flatten())
+        .and_then(|d| d.dimensions());
+    match (dims, &e.kind) {
+        (Some(d), ElementKind::CField(_)) => Inf::Dim(d[2]),
+        (Some(d), ElementKind::IField(_)) => Inf::Dim(d[3]),
         _ => Inf::Unknown,
     }
 }

@@ -265,6 +265,15 @@ impl<'a> Resolver<'a> {
             for d in deriv {
                 let g = self.subst(d.input);
                 let el = &self.model.elements[d.element];
+                if self.pool.depends_on(g, |v| matches!(v, Var::Loop(_))) {
+                    // dg/dt below is taken through the states only
+                    return Err(CompileError::DerivativeNonlinear {
+                        element: el.name.clone(),
+                        hint: "what it receives is the solution of a nonlinear algebraic loop, whose rate is not eliminated; give it integral causality (a compliance or resistance between it and the loop)"
+                            .into(),
+                        loc: decl_loc(self.model, &[&el.name]),
+                    });
+                }
                 if self.pool.depends_on(g, is_u) {
                     return Err(CompileError::DerivativeNonlinear {
                         element: el.name.clone(),
@@ -286,7 +295,10 @@ impl<'a> Resolver<'a> {
                 // power-conserving junction structure S and the (positive definite) Hessian
                 // H of the integral storage: symmetric positive definite at every state.
                 let c = self.pool.c(d.out_sign);
-                let cp = self.pool.mul(c, d.param);
+                // (a nonlinear law's incremental parameter is a function of its stored
+                // quantity, itself resolved by now)
+                let param = self.subst(d.param);
+                let cp = self.pool.mul(c, param);
                 let u = self.pool.var(Var::Unknown(d.sym));
                 let w = self.pool.div(u, cp);
                 residuals.push(self.pool.sub(w, dg));

@@ -558,6 +558,8 @@ fn kind(t: &str) -> &'static str {
         "R" | "MR" => "R",
         "TF" | "MTF" => "TF",
         "GY" | "MGY" => "GY",
+        "CF" | "C-field" | "Cfield" => "CF",
+        "IF" | "I-field" | "Ifield" => "IF",
         _ => "J",
     }
 }
@@ -575,7 +577,20 @@ pub fn check(spec: &ModelSpec, model: &Model) -> Result<DimsReport, ModelError> 
     for el in &model.elements {
         let d0 = port_dims(el.domains.first().copied().flatten()).unwrap_or(free4);
         let n = &el.name;
-        if el.domains.len() == 2 {
+        if el.kind.field().is_some() {
+            // a storage field: e_k, f_k and the stored quantity of each port k
+            let q = if el.kind.type_name() == "CF" {
+                ("q", Q)
+            } else {
+                ("p", P)
+            };
+            for (k, d) in el.domains.iter().enumerate() {
+                let d = port_dims(*d).unwrap_or(free4);
+                quantities.insert(format!("{n}.e{}", k + 1), d[E]);
+                quantities.insert(format!("{n}.f{}", k + 1), d[F]);
+                quantities.insert(format!("{n}.{}{}", q.0, k + 1), d[q.1]);
+            }
+        } else if el.domains.len() == 2 {
             let d1 = port_dims(el.domains[1]).unwrap_or(free4);
             for (k, d) in [(1, d0), (2, d1)] {
                 quantities.insert(format!("{n}.e{k}"), d[E]);
@@ -658,7 +673,40 @@ pub fn check(spec: &ModelSpec, model: &Model) -> Result<DimsReport, ModelError> 
             _ => None,
         };
         let dd = d.unwrap_or(free4);
+        // a storage field: H is an energy of the ports' stored quantities q1.. (p1..)
+        let (qk, qi) = if kind(&it.type_name) == "CF" {
+            ("q", Q)
+        } else {
+            ("p", P)
+        };
+        let port_q: Vec<Dim> = el
+            .domains
+            .iter()
+            .map(|x| port_dims(*x).unwrap_or(free4)[qi])
+            .collect();
+        let field_locals: Vec<String> =
+            (1..=el.domains.len()).map(|k| format!("{qk}{k}")).collect();
         let fields: Vec<FieldRule> = match kind(&it.type_name) {
+            "CF" | "IF" => {
+                if let Some(Value::List(items)) = it
+                    .field(if qk == "q" { "q0" } else { "p0" })
+                    .map(|f| &f.value.value)
+                {
+                    for (k, v) in items.iter().enumerate() {
+                        c.value(
+                            v,
+                            &[],
+                            port_q.get(k).copied(),
+                            &format!("element '{}', initial value of port {}", it.name, k + 1),
+                        )?;
+                    }
+                }
+                let locals = field_locals
+                    .iter()
+                    .map(String::as_str)
+                    .zip(port_q.iter().copied());
+                vec![("H", Some(Dimension::ENERGY.into()), locals.collect())]
+            }
             "Se" => vec![("effort", g(E), vec![])],
             "Sf" => vec![("flow", g(F), vec![])],
             "C" => vec![

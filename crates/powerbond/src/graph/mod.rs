@@ -179,6 +179,23 @@ pub enum StorageLaw {
     CoenergyState(E),
 }
 
+/// Law of a multiport storage field (a C-field or an I-field): a stored-energy function
+/// `H` of the stored quantities of its ports (displacements q_i of a C-field, momenta p_i
+/// of an I-field), from which each port's output follows: C-field e_i = dH/dq_i,
+/// I-field f_i = dH/dp_i (f_i positive into the field). Every port is in integral
+/// causality: d q_i / dt = f_i (C-field), d p_i / dt = e_i (I-field).
+#[derive(Clone, Debug)]
+pub struct FieldLaw {
+    /// The stored energy H (J), an expression of the symbols in `stored` and of
+    /// parameters (it may also depend on time and signals: a modulated field).
+    pub energy: E,
+    /// The stored-quantity symbol of each port, in port order (`X.q1`, `X.q2`, ... or
+    /// `X.p1`, ...).
+    pub stored: Vec<SymId>,
+    /// Initial value of each stored quantity (expressions of parameters; 0 when not given).
+    pub initial: Vec<E>,
+}
+
 /// Law of an R element.
 #[derive(Clone, Debug)]
 pub enum RLaw {
@@ -207,6 +224,10 @@ pub enum ElementKind {
     TF(E),
     /// Gyrator: e1 = ratio f2, e2 = ratio f1.
     GY(E),
+    /// Multiport capacitive field: e_i = dH/dq_i on port i (any number of ports).
+    CField(FieldLaw),
+    /// Multiport inertive field: f_i = dH/dp_i on port i.
+    IField(FieldLaw),
     /// 0-junction (common effort).
     Zero,
     /// 1-junction (common flow).
@@ -224,6 +245,8 @@ impl ElementKind {
             ElementKind::R(_) => "R",
             ElementKind::TF(_) => "TF",
             ElementKind::GY(_) => "GY",
+            ElementKind::CField(_) => "CF",
+            ElementKind::IField(_) => "IF",
             ElementKind::Zero => "0",
             ElementKind::One => "1",
         }
@@ -238,6 +261,14 @@ impl ElementKind {
     pub fn is_two_port(&self) -> bool {
         matches!(self, ElementKind::TF(_) | ElementKind::GY(_))
     }
+
+    /// The law of a C-field or I-field.
+    pub fn field(&self) -> Option<&FieldLaw> {
+        match self {
+            ElementKind::CField(f) | ElementKind::IField(f) => Some(f),
+            _ => None,
+        }
+    }
 }
 
 /// A bond-graph element.
@@ -247,10 +278,10 @@ pub struct Element {
     pub name: String,
     /// Kind and law.
     pub kind: ElementKind,
-    /// Declared domain of each port (one-ports: `[d]`; TF/GY: `[d1, d2]`; junctions:
-    /// `[d]`, shared by all bonds).
+    /// Declared domain of each port (one-ports: `[d]`; TF/GY: `[d1, d2]`; fields: one
+    /// per port; junctions: `[d]`, shared by all bonds).
     pub domains: Vec<Option<Domain>>,
-    /// Symbol of the stored quantity (C and I only).
+    /// Symbol of the stored quantity (C and I only; a field's are in its [`FieldLaw`]).
     pub stored: Option<SymId>,
     /// Initial value of the stored quantity (expression of parameters), C and I only.
     pub initial: Option<E>,
@@ -267,7 +298,8 @@ pub struct Bond {
     pub name: String,
     /// Source element index.
     pub from: usize,
-    /// Port index at the source (0 for one-ports and junctions; 0 or 1 for TF/GY).
+    /// Port index at the source (0 for one-ports and junctions; 0 or 1 for TF/GY; 0 to
+    /// n - 1 for a field of n ports).
     pub from_port: usize,
     /// Target element index.
     pub to: usize,

@@ -36,7 +36,7 @@ pub(crate) fn build(
     caus: &CausalityResult,
     mut states: Vec<StateDef>,
     resolved: ResolvedModel,
-    deriv: &[DerivUnknown],
+    _deriv: &[DerivUnknown],
     opts: &CompileOptions,
 ) -> Result<System, CompileError> {
     let ResolvedModel {
@@ -70,9 +70,13 @@ pub(crate) fn build(
         match &e.kind {
             ElementKind::Se(_) | ElementKind::Sf(_) => p_in_terms.push(pool.neg(p_into)),
             ElementKind::R(_) => p_diss_terms.push(p_into),
+            ElementKind::CField(f) | ElementKind::IField(f) => {
+                // H itself, in the states
+                let h = subst_syms(&mut pool, f.energy);
+                stored_terms.push(h);
+            }
             ElementKind::C(law) | ElementKind::I(law) => {
                 let Some(st) = e.stored else { continue };
-                let in_deriv = deriv.iter().any(|d| d.element == el);
                 let x = sym[st as usize];
                 let half = pool.c(0.5);
                 let energy = match law {
@@ -82,8 +86,9 @@ pub(crate) fn build(
                         let t = pool.div(x2, *p);
                         pool.mul(half, t)
                     }
-                    StorageLaw::Nonlinear(l) if !in_deriv => {
-                        // integral_0^q law(s) ds, law in terms of the stored symbol
+                    StorageLaw::Nonlinear(l) => {
+                        // integral_0^q law(s) ds, law in terms of the stored symbol (in
+                        // derivative causality too: q is then the root of law(q) = e)
                         let l = pool.subst(&[*l], &mut |_, v| match v {
                             Var::Unknown(k) if k == st => None,
                             Var::Unknown(k) => sym.get(k as usize).copied(),
@@ -102,7 +107,6 @@ pub(crate) fn build(
                         let integrand = pool.mul(s_var, cap);
                         integral(&mut pool, integrand, Var::Unknown(st), x)
                     }
-                    StorageLaw::Nonlinear(_) => pool.c(0.0),
                 };
                 stored_terms.push(energy);
             }

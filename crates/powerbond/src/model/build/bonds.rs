@@ -27,8 +27,10 @@ pub(super) fn connect(
         .collect();
     let mut port_use: Vec<Vec<Option<usize>>> = kinds
         .iter()
-        .map(|k| match k {
+        .enumerate()
+        .map(|(el, k)| match k {
             Kind::TF | Kind::GY => vec![None, None],
+            Kind::CField | Kind::IField => vec![None; ctx.model.elements[el].domains.len()],
             Kind::Zero | Kind::One => vec![],
             _ => vec![None],
         })
@@ -61,6 +63,20 @@ pub(super) fn connect(
                 ));
             };
             let port = match (kinds[el], port) {
+                (Kind::CField | Kind::IField, None) => {
+                    let n = port_use[el].len();
+                    if n > 1 {
+                        return Err(err(
+                            ErrorKind::Port,
+                            &floc(loc),
+                            format!(
+                                "bond '{} -> {}': name the port of field '{name}' ('{name}.p1' to '{name}.p{n}')",
+                                b.from, b.to
+                            ),
+                        ));
+                    }
+                    Some(0)
+                }
                 (_, None) => None,
                 (Kind::TF | Kind::GY, Some("p1" | "1")) => Some(0),
                 (Kind::TF | Kind::GY, Some("p2" | "2")) => Some(1),
@@ -72,6 +88,21 @@ pub(super) fn connect(
                             "junction '{name}' has no named ports (found '.{p}'); bond to '{name}' itself"
                         ),
                     ))
+                }
+                (Kind::CField | Kind::IField, Some(p)) => {
+                    let n = port_use[el].len();
+                    match field_port(p) {
+                        Some(k) if k < n => Some(k),
+                        _ => {
+                            return Err(err(
+                                ErrorKind::Port,
+                                &floc(loc),
+                                format!(
+                                    "field '{name}' has no port '{p}' (its ports are p1 to p{n})"
+                                ),
+                            ))
+                        }
+                    }
                 }
                 (Kind::TF | Kind::GY, Some(p)) => {
                     return Err(err(
@@ -134,7 +165,7 @@ pub(super) fn connect(
                 if let Some(prev) = slots[chosen] {
                     let b = &spec.bonds[bi];
                     let pb = &spec.bonds[raw_bonds[prev].0];
-                    let pname = if slots.len() == 2 {
+                    let pname = if slots.len() >= 2 {
                         format!("port p{} of", chosen + 1)
                     } else {
                         "the port of".to_string()
@@ -148,8 +179,8 @@ pub(super) fn connect(
                             pb.from,
                             pb.to,
                             spec.elements[el].type_name,
-                            if slots.len() == 2 {
-                                "one bond per port (p1, p2)"
+                            if slots.len() >= 2 {
+                                "one bond per port"
                             } else {
                                 "exactly one bond"
                             }
@@ -172,7 +203,7 @@ pub(super) fn connect(
     for (el, slots) in port_use.iter().enumerate() {
         let it = &spec.elements[el];
         if let Some(p) = slots.iter().position(|s| s.is_none()) {
-            let pname = if slots.len() == 2 {
+            let pname = if slots.len() >= 2 {
                 format!("port p{}", p + 1)
             } else {
                 "its port".into()
@@ -207,13 +238,13 @@ pub(super) fn connect(
     };
     for (k, &(_, from, _, to, _)) in raw_bonds.iter().enumerate() {
         let a = node_of[from]
-            + if port_use[from].len() == 2 {
+            + if port_use[from].len() >= 2 {
                 ports[k].0
             } else {
                 0
             };
         let b = node_of[to]
-            + if port_use[to].len() == 2 {
+            + if port_use[to].len() >= 2 {
                 ports[k].1
             } else {
                 0
@@ -229,7 +260,7 @@ pub(super) fn connect(
                     Some(&(d0, el0, p0)) if d0 != *d => {
                         let pn = |el: usize, p: usize| {
                             let e = &ctx.model.elements[el];
-                            if e.domains.len() == 2 {
+                            if e.domains.len() >= 2 {
                                 format!("{}.p{}", e.name, p + 1)
                             } else {
                                 e.name.clone()
@@ -273,8 +304,9 @@ pub(super) fn connect(
         let label = |el: usize, port: usize, into: bool| -> Option<String> {
             match kinds[el] {
                 Kind::Zero | Kind::One => None,
-                Kind::TF | Kind::GY => Some(format!("{}.", spec.elements[el].name))
-                    .map(|s| format!("{s}{{}}{}", port + 1)),
+                Kind::TF | Kind::GY | Kind::CField | Kind::IField => {
+                    Some(format!("{}.{{}}{}", spec.elements[el].name, port + 1))
+                }
                 _ if into || matches!(kinds[el], Kind::Se | Kind::Sf) => {
                     Some(format!("{}.{{}}", spec.elements[el].name))
                 }
@@ -302,6 +334,15 @@ pub(super) fn connect(
         });
     }
     Ok(())
+}
+
+/// The port index of a field's port name: `p1` or `1` is 0.
+fn field_port(p: &str) -> Option<usize> {
+    let digits = p.strip_prefix('p').unwrap_or(p);
+    match digits.parse::<usize>() {
+        Ok(k) if k >= 1 && !digits.starts_with('+') => Some(k - 1),
+        _ => None,
+    }
 }
 
 /// Union-find over port nodes, for domains.

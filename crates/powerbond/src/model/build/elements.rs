@@ -28,6 +28,10 @@ pub(super) enum Kind {
     TF,
     /// Gyrator (two ports).
     GY,
+    /// Multiport capacitive field (`ports` ports).
+    CField,
+    /// Multiport inertive field (`ports` ports).
+    IField,
     /// 0-junction (common effort).
     Zero,
     /// 1-junction (common flow).
@@ -38,6 +42,16 @@ impl Kind {
     /// Two ports, p1 and p2 (TF, GY).
     pub(super) fn two_port(self) -> bool {
         matches!(self, Kind::TF | Kind::GY)
+    }
+
+    /// A storage field: n ports p1..pn (CF, IF).
+    pub(super) fn field(self) -> bool {
+        matches!(self, Kind::CField | Kind::IField)
+    }
+
+    /// Named ports p1, p2, ... (TF, GY, fields).
+    pub(super) fn multi_port(self) -> bool {
+        self.two_port() || self.field()
     }
 
     /// A junction: any number of bonds, no named ports (0, 1).
@@ -142,6 +156,22 @@ pub(super) const ELEMENTS: &[ElementDef] = &[
         law: gyrator,
     },
     ElementDef {
+        name: "CF",
+        modulated: None,
+        aliases: &["C-field", "Cfield"],
+        kind: Kind::CField,
+        keys: &["ports", "H", "q0", "domain", "domains", "description"],
+        law: super::fields::c_field,
+    },
+    ElementDef {
+        name: "IF",
+        modulated: None,
+        aliases: &["I-field", "Ifield"],
+        kind: Kind::IField,
+        keys: &["ports", "H", "p0", "domain", "domains", "description"],
+        law: super::fields::i_field,
+    },
+    ElementDef {
         name: "0",
         modulated: None,
         aliases: &["zero", "0-junction"],
@@ -211,6 +241,19 @@ pub(super) fn declare(
             }
         }
         defs.push(def);
+        if k.field() {
+            let domains = super::fields::declare_ports(it, floc)?;
+            ctx.model.elements.push(Element {
+                name: it.name.clone(),
+                kind: ElementKind::Zero, // set by the law builder
+                domains,
+                stored: None,
+                initial: None,
+                loc: floc(&it.loc),
+                component: it.component.clone(),
+            });
+            continue;
+        }
         let n_ports = if k.two_port() { 2 } else { 1 };
         let mut domains = vec![None; n_ports];
         let keys: &[&str] = if n_ports == 2 {
@@ -266,6 +309,9 @@ pub(super) fn name_quantities(
                         ctx.names.insert(format!("{name}.f"), Ref::Sym(f));
                     }
                 }
+            }
+            Kind::CField | Kind::IField => {
+                super::fields::name_quantities(ctx, el, defs[el].kind == Kind::CField, &bl);
             }
             Kind::TF | Kind::GY => {
                 for &(b, p) in &bl {
@@ -355,12 +401,17 @@ impl ElementIn<'_> {
     }
 
     /// "element 'X', field 'key'", for messages.
-    fn what(&self, key: &str) -> String {
+    pub(super) fn what(&self, key: &str) -> String {
         format!("element '{}', field '{key}'", self.item.name)
     }
 
+    /// A place of the element's text, in the file.
+    pub(super) fn place(&self, l: &Loc) -> Loc {
+        (self.floc)(l)
+    }
+
     /// The field `key`, placed in the file.
-    fn get(&self, key: &str) -> Option<Spanned> {
+    pub(super) fn get(&self, key: &str) -> Option<Spanned> {
         field(self.item, key).map(|f| {
             let mut v = f.value.clone();
             v.loc = (self.floc)(&v.loc);
@@ -369,7 +420,7 @@ impl ElementIn<'_> {
     }
 
     /// The field `key`, which must be there.
-    fn need(&self, key: &str) -> Result<Spanned, ModelError> {
+    pub(super) fn need(&self, key: &str) -> Result<Spanned, ModelError> {
         self.get(key).ok_or_else(|| {
             err(
                 ErrorKind::Missing,
@@ -429,7 +480,7 @@ pub(super) fn laws(
         let def = defs[el];
         let domains = ctx.model.elements[el].domains.clone();
         let (e_ref, f_ref) =
-            if bond_lists[el].len() == 1 && !(def.kind.junction() || def.kind.two_port()) {
+            if bond_lists[el].len() == 1 && !(def.kind.junction() || def.kind.multi_port()) {
                 (
                     ctx.names[&format!("{}.e", it.name)],
                     ctx.names[&format!("{}.f", it.name)],

@@ -16,6 +16,7 @@ mod blocks;
 mod bonds;
 mod ctx;
 mod elements;
+mod fields;
 mod outputs;
 mod params;
 pub(crate) mod revalue;
@@ -27,7 +28,8 @@ use std::collections::HashMap;
 
 /// The element types the reader accepts, for messages (the names in
 /// [`elements::ELEMENTS`], then their modulated forms).
-pub const ELEMENT_TYPES: &str = "Se, Sf, C, I, R, TF, GY, 0, 1, MSe, MSf, MC, MI, MR, MTF, MGY";
+pub const ELEMENT_TYPES: &str =
+    "Se, Sf, C, I, R, TF, GY, CF, IF, 0, 1, MSe, MSf, MC, MI, MR, MTF, MGY";
 
 /// The signal block types the reader accepts, for messages (the names in
 /// [`blocks::BLOCKS`]).
