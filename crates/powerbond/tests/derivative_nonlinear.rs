@@ -324,3 +324,36 @@ fn a_law_of_more_than_its_own_state_in_derivative_causality_is_refused_with_the_
     assert!(msg.contains("element 'Cn'"), "{msg}");
     assert!(msg.contains("depends on more than its own q"), "{msg}");
 }
+
+#[test]
+fn an_initial_charge_of_the_eliminated_nonlinear_capacitor_is_checked_against_its_law() {
+    let with_q0 = |q0: &str| {
+        PAIR.replace(
+            "effort = \"q/C1 + q^3/kc\" }",
+            &format!("effort = \"q/C1 + q^3/kc\", q0 = {q0} }}"),
+        )
+    };
+    // the common voltage starts at q2(0)/C2 = 0.5 V: q1(0) is the root of the law there
+    let q1 = pair_q1(1.0 / C2);
+    let sys = system(&with_q0(&format!("{q1:e}")), false).unwrap_or_else(|e| panic!("{e}"));
+    assert!(
+        sys.initial_mismatches().is_empty(),
+        "{:?}",
+        sys.initial_mismatches()
+    );
+    let sys = system(&with_q0("2.0"), false).unwrap_or_else(|e| panic!("{e}"));
+    let m = sys.initial_mismatches();
+    assert_eq!(m.len(), 1, "{m:?}");
+    let text = m[0].to_string();
+    assert!(
+        text.contains("element 'Cn'") && text.contains("Cl.q"),
+        "{text}"
+    );
+    // the law at q0 = 2: 2/C1 + 8/kc = 18 V, against the 0.5 V it receives
+    assert!(
+        (m[0].given - (2.0 / C1 + 8.0 / KC)).abs() < 1e-12,
+        "{}",
+        m[0].given
+    );
+    assert!((m[0].used - 0.5).abs() < 1e-12, "{}", m[0].used);
+}

@@ -17,7 +17,7 @@
 //! on anything besides the element's own stored quantity (effort, co-energy state) and
 //! parameters.
 
-use super::{decl_loc, implicit_def, CompileError, DerivUnknown};
+use super::{decl_loc, implicit_def, CompileError, DerivUnknown, InitialMismatch};
 use crate::expr::{Pool, Var, E};
 use crate::graph::{ElementKind, Model, StorageLaw, SymId};
 
@@ -118,4 +118,70 @@ pub(super) fn storage(
         out_sign: x.out_sign,
         element: x.el,
     })
+}
+
+/// The initial value given to an element with a nonlinear law in derivative causality,
+/// against the initial states: its q is found at run time, so the effort (flow) its
+/// given q0 (p0) implies through the law is compared with the one it receives
+/// initially. `None` when the element has no such law; `Some(vec![])` when they agree
+/// (to 1e-9 relative). `sym` holds the resolved symbols, `at` the initial values.
+pub(super) fn nonlinear_initial(
+    model: &Model,
+    pool: &Pool,
+    d: &DerivUnknown,
+    given: f64,
+    sym: &[E],
+    at: &dyn Fn(Var) -> f64,
+) -> Option<Vec<InitialMismatch>> {
+    let e = &model.elements[d.element];
+    let (ElementKind::C(StorageLaw::Nonlinear(l)) | ElementKind::I(StorageLaw::Nonlinear(l))) =
+        &e.kind
+    else {
+        return None;
+    };
+    let stored = e.stored?;
+    let value = |k: u32| sym.get(k as usize).map_or(f64::NAN, |&x| pool.eval(x, at));
+    let from_law = pool.eval(*l, &|v| match v {
+        Var::Unknown(k) if k == stored => given,
+        Var::Unknown(k) => value(k),
+        other => at(other),
+    });
+    let received = pool.eval(d.input, &|v| match v {
+        Var::Unknown(k) => value(k),
+        other => at(other),
+    });
+    if !(from_law.is_finite() && received.is_finite()) {
+        return Some(Vec::new());
+    }
+    if (from_law - received).abs() <= 1e-9 * from_law.abs().max(received.abs()) {
+        return Some(Vec::new());
+    }
+    let mut partners: Vec<String> = Vec::new();
+    for v in pool.vars_of(&[d.input]) {
+        if let Var::Unknown(k) = v {
+            if let Some(&x) = sym.get(k as usize) {
+                for i in pool.state_deps(x) {
+                    partners.push(pool.var_name(Var::State(i)));
+                }
+            }
+        }
+    }
+    partners.sort();
+    partners.dedup();
+    let (q, out) = if matches!(e.kind, ElementKind::C(_)) {
+        ("q0", "e")
+    } else {
+        ("p0", "f")
+    };
+    Some(vec![InitialMismatch {
+        element: e.name.clone(),
+        quantity: format!("{}.{out} (by its law, from its {q})", e.name),
+        given: from_law,
+        used: received,
+        partners: if partners.is_empty() {
+            "the sources".into()
+        } else {
+            partners.join(", ")
+        },
+    }])
 }

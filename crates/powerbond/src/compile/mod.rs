@@ -576,6 +576,13 @@ fn eliminated_initials(
         .map(|s| regular::value_at_params(pool, s.initial, params))
         .collect();
     let t0 = model.sim.t_start;
+    let at = |v: Var| match v {
+        Var::Time => t0,
+        Var::State(i) => x0.get(i as usize).copied().unwrap_or(f64::NAN),
+        Var::Param(i) => params.get(i as usize).copied().unwrap_or(f64::NAN),
+        Var::Input(_) => 0.0,
+        Var::Unknown(_) | Var::Loop(_) => f64::NAN,
+    };
     for d in deriv {
         let e = &model.elements[d.element];
         let (Some(init), Some(stored)) = (e.initial, e.stored) else {
@@ -585,13 +592,15 @@ fn eliminated_initials(
         let Some(&expr) = sym.get(stored as usize) else {
             continue;
         };
-        let used = pool.eval(expr, &|v| match v {
-            Var::Time => t0,
-            Var::State(i) => x0.get(i as usize).copied().unwrap_or(f64::NAN),
-            Var::Param(i) => params.get(i as usize).copied().unwrap_or(f64::NAN),
-            Var::Input(_) => 0.0,
-            Var::Unknown(_) | Var::Loop(_) => f64::NAN,
-        });
+        let used = pool.eval(expr, &at);
+        if let (false, Some(m)) = (
+            used.is_finite(),
+            derivative::nonlinear_initial(model, pool, d, given, sym, &at),
+        ) {
+            // a nonlinear law: q is a root found at run time; compare the efforts
+            out.extend(m);
+            continue;
+        }
         if !(given.is_finite() && used.is_finite()) {
             continue;
         }
