@@ -32,7 +32,7 @@ pub(super) fn declare_ports(
         ));
     };
     let n = match pf.value.value {
-        Value::Number(x) if x.fract() == 0.0 && x >= 1.0 && x <= MAX_PORTS as f64 => x as usize,
+        Value::Number(x) if x.fract() == 0.0 && (1.0..=MAX_PORTS as f64).contains(&x) => x as usize,
         _ => {
             return Err(err(
                 ErrorKind::Type,
