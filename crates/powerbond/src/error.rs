@@ -120,6 +120,19 @@ pub enum Class {
 }
 
 impl Error {
+    /// The wall-clock limit used up while the model `file` was read or built (class
+    /// `Failed`, exit code 3 in the CLI, as during compilation).
+    pub(crate) fn wall_clock(file: &str, stop: crate::clock::WallClockStop) -> Error {
+        Error::Compile {
+            loc: crate::graph::Loc {
+                file: file.to_string(),
+                line: 0,
+                col: 0,
+            },
+            error: Box::new(crate::compile::CompileError::from(stop)),
+        }
+    }
+
     /// The class of the error.
     pub fn class(&self) -> Class {
         match self {

@@ -99,6 +99,7 @@
 
 pub mod analysis;
 pub mod causality;
+pub mod clock;
 pub mod compile;
 pub mod components;
 pub mod control;

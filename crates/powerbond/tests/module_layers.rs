@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 const LAYERS: &[&str] = &[
     "units",
     "io",
+    "clock",
     "control",
     "expr",
     "graph",

@@ -118,7 +118,7 @@ pub(crate) fn compile_section(cfg: &Cfg, table: &mut Table) -> Result<(), String
         let path = shaker_dir().join("models/full_circuit.toml");
         let (t, sys) = timed(if cfg.quick { 1 } else { 5 }, || {
             let text = std::fs::read_to_string(&path).map_err(|e| e.to_string())?;
-            compile_text("full_circuit.toml", &text, &[])
+            compile_text_native("full_circuit.toml", &text)
         });
         let sys = sys?;
         table.add(
@@ -129,7 +129,7 @@ pub(crate) fn compile_section(cfg: &Cfg, table: &mut Table) -> Result<(), String
         );
         let text = hose_line_text(1000)?;
         let (t, sys) = timed(if cfg.quick { 1 } else { 3 }, || {
-            compile_text("hose_line.toml", &text, &[])
+            compile_text_native("hose_line.toml", &text)
         });
         let sys = sys?;
         table.add(

@@ -154,13 +154,17 @@ pub(crate) fn ms(s: f64) -> String {
     }
 }
 
-/// Model text -> ready `System` (what the compilation figure times).
-pub(crate) fn compile_text(
-    name: &str,
-    text: &str,
-    set: &[(String, String)],
-) -> Result<System, String> {
-    compile_text_sim(name, text, set).map(|(sys, _)| sys)
+/// Model text -> ready `System` (what the compilation figure times), with the native code of every tape generated at once
+/// (`native_after = 0`): the compilation figure includes code generation, as before
+/// tiered evaluation moved it into the first evaluations of a run.
+pub(crate) fn compile_text_native(name: &str, text: &str) -> Result<System, String> {
+    let spec = read_model_str(name, text).map_err(|e| e.to_string())?;
+    let model = build(&spec).map_err(|e| e.to_string())?;
+    let opts = CompileOptions {
+        native_after: Some(0),
+        ..CompileOptions::default()
+    };
+    compile(&model, &opts).map_err(|e| e.to_string())
 }
 
 /// Model text -> ready `System` and the model file's `[simulation]` settings.

@@ -342,14 +342,14 @@ pub fn expand_all(spec: &mut ModelSpec) -> Result<(), ModelError> {
 /// instances), expansion stops with the error in `stopped` and `Ok` (the caller reports it).
 pub(crate) fn expand_within(
     spec: &mut ModelSpec,
-    deadline: Option<&crate::compile::Deadline>,
-    stopped: &mut Option<crate::compile::CompileError>,
+    deadline: Option<&crate::clock::Deadline>,
+    stopped: &mut Option<crate::clock::WallClockStop>,
 ) -> Result<(), ModelError> {
     let instances = std::mem::take(&mut spec.components);
     let mut port_map: HashMap<String, String> = HashMap::new();
     let names: Vec<String> = instances.iter().map(|i| i.name.clone()).collect();
     for (k, inst) in instances.iter().enumerate() {
-        if let Err(e) = crate::compile::deadline::tick(
+        if let Err(e) = crate::clock::tick(
             deadline,
             k,
             256,

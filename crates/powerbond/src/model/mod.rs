@@ -32,24 +32,17 @@ pub fn load_str(file: &str, text: &str) -> Result<crate::graph::Model, ModelErro
 /// Read a model file and build it ([`build_within`]) under a wall-clock deadline, `sets`
 /// applied (`name = value`, as `--set`) between reading and building. The deadline is
 /// looked at after reading and between the building stages; when it has passed, the
-/// error is [`crate::compile::CompileError::WallClockLimit`] (`stopped while reading the
+/// error is `CompileError::WallClockLimit` (`stopped while reading the
 /// model` or `while building the model: STAGE`).
 pub fn load_within(
     path: &std::path::Path,
     sets: &[(String, String)],
-    deadline: Option<&crate::compile::Deadline>,
+    deadline: Option<&crate::clock::Deadline>,
 ) -> Result<crate::graph::Model, crate::Error> {
     let mut spec = read_model_file(path)?;
     if let Some(d) = deadline {
         d.check("reading the model")
-            .map_err(|e| crate::Error::Compile {
-                loc: crate::graph::Loc {
-                    file: spec.file.clone(),
-                    line: 0,
-                    col: 0,
-                },
-                error: Box::new(e),
-            })?;
+            .map_err(|e| crate::Error::wall_clock(&spec.file, e))?;
     }
     for (name, value) in sets {
         spec.set(name, value);

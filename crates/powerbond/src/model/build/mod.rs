@@ -21,8 +21,7 @@ mod outputs;
 mod params;
 pub(crate) mod revalue;
 
-use crate::compile::deadline::{self, LoadStop};
-use crate::compile::Deadline;
+use crate::clock::{Deadline, WallClockStop};
 use crate::graph::{Loc, Model};
 use crate::spec::{ModelError, ModelSpec};
 use ctx::Ctx;
@@ -52,37 +51,53 @@ pub(crate) fn build_checked(spec: &ModelSpec) -> Result<(Model, Vec<ctx::ValueCh
     build_flat(spec, None).map_err(|s| match s {
         LoadStop::Model(e) => super::submodel::with_chain(spec, e),
         // (no deadline: never)
-        LoadStop::Clock(e) => {
-            ModelError::new(crate::spec::ErrorKind::Io, Loc::default(), e.to_string())
-        }
+        LoadStop::Clock(e) => ModelError::new(
+            crate::spec::ErrorKind::Io,
+            Loc::default(),
+            format!("the wall-clock limit was used up while {}", e.stage),
+        ),
     })
 }
 
 /// [`build`] under a wall-clock deadline (the CLI's `--wall-clock-limit`, which counts
 /// loading the model too): looked at between the stages and while the components are
-/// expanded; when it has passed, the error is [`crate::compile::CompileError::WallClockLimit`]
+/// expanded; when it has passed, the error is `CompileError::WallClockLimit`
 /// (`stopped while building the model: STAGE`) at the model's file, class `Failed`.
 pub fn build_within(spec: &ModelSpec, deadline: Option<&Deadline>) -> Result<Model, crate::Error> {
     build_flat(spec, deadline)
         .map(|(m, _)| m)
         .map_err(|s| match s {
             LoadStop::Model(e) => crate::Error::Model(super::submodel::with_chain(spec, e)),
-            LoadStop::Clock(e) => crate::Error::Compile {
-                loc: Loc {
-                    file: spec.file.clone(),
-                    line: 0,
-                    col: 0,
-                },
-                error: Box::new(e),
-            },
+            LoadStop::Clock(e) => crate::Error::wall_clock(&spec.file, e),
         })
+}
+
+/// What stopped loading a model under a deadline ([`build_within`]): a problem of the
+/// model, or the wall-clock limit.
+#[derive(Debug)]
+pub(crate) enum LoadStop {
+    /// The model is wrong (exit code 2 in the CLI).
+    Model(ModelError),
+    /// The limit was used up (exit code 3).
+    Clock(WallClockStop),
+}
+
+impl From<ModelError> for LoadStop {
+    fn from(e: ModelError) -> Self {
+        LoadStop::Model(e)
+    }
 }
 
 fn build_flat(
     spec: &ModelSpec,
     deadline: Option<&Deadline>,
 ) -> Result<(Model, Vec<ctx::ValueCheck>), LoadStop> {
-    let at = |stage: &str| deadline::at(deadline, &format!("building the model: {stage}"));
+    let at = |stage: &str| -> Result<(), LoadStop> {
+        deadline.map_or(Ok(()), |d| {
+            d.check(&format!("building the model: {stage}"))
+                .map_err(LoadStop::Clock)
+        })
+    };
     at("expanding the components")?;
     let mut spec = spec.clone();
     let mut stopped = None;
