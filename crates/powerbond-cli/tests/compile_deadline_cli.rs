@@ -10,21 +10,7 @@ use common::*;
 fn a_tiny_wall_clock_limit_stops_the_compilation_of_a_large_model() {
     let dir = temp_dir("compile-deadline");
     let n = 20_000; // 80,000 elements
-    let mut s = String::from(
-        "[model]\nname = \"chain\"\n[parameters]\nm = \"1 kg\"\nc = \"1 m/N\"\n[elements]\n",
-    );
-    for k in 0..n {
-        s += &format!("P{k} = {{ type = \"1\" }}\nI{k} = {{ type = \"I\", I = \"m\", p0 = \"0\" }}\nZ{k} = {{ type = \"0\" }}\nK{k} = {{ type = \"C\", C = \"c\", q0 = \"0\" }}\n");
-    }
-    s += "[bonds]\n";
-    for k in 0..n {
-        s +=
-            &format!("i{k} = \"P{k} -> I{k}\"\na{k} = \"P{k} -> Z{k}\"\nk{k} = \"Z{k} -> K{k}\"\n");
-        if k + 1 < n {
-            s += &format!("n{k} = \"Z{k} -> P{}\"\n", k + 1);
-        }
-    }
-    s += "[outputs]\nx = \"K0.q\"\n";
+    let s = mass_spring_chain(n);
     let model = dir.join("chain.toml");
     std::fs::write(&model, s).unwrap();
     let out = dir.join("chain.csv");

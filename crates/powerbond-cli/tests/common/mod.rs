@@ -92,3 +92,25 @@ pub fn result_csv(path: &Path) -> (Vec<String>, Vec<String>, Vec<Vec<f64>>) {
         .collect();
     (t.names, t.units, rows)
 }
+
+/// A mass-spring chain of `n` cells (a 1-junction with a mass, a 0-junction with a
+/// spring, 4n elements) with the first spring's displacement `x` as its output: a model
+/// that takes about a second per 20,000 cells to read, build and compile.
+pub fn mass_spring_chain(n: usize) -> String {
+    let mut s = String::from(
+        "[model]\nname = \"chain\"\n[parameters]\nm = \"1 kg\"\nc = \"1 m/N\"\n[elements]\n",
+    );
+    for k in 0..n {
+        s += &format!("P{k} = {{ type = \"1\" }}\nI{k} = {{ type = \"I\", I = \"m\", p0 = \"0\" }}\nZ{k} = {{ type = \"0\" }}\nK{k} = {{ type = \"C\", C = \"c\", q0 = \"0\" }}\n");
+    }
+    s += "[bonds]\n";
+    for k in 0..n {
+        s +=
+            &format!("i{k} = \"P{k} -> I{k}\"\na{k} = \"P{k} -> Z{k}\"\nk{k} = \"Z{k} -> K{k}\"\n");
+        if k + 1 < n {
+            s += &format!("n{k} = \"Z{k} -> P{}\"\n", k + 1);
+        }
+    }
+    s += "[outputs]\nx = \"K0.q\"\n";
+    s
+}
